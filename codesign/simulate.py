@@ -1,0 +1,234 @@
+"""Forward simulator: implicit (backward) Euler on the quasi-static model, as in the paper.
+
+Each step solves G(v) = 0 (see :mod:`codesign.model.assembly`) for v = ẏ_{n+1} and sets
+y_{n+1} = y_n + h v. A step is accepted only when ‖G(v)‖_∞ ≤ ``simulation.newton_tol``
+(absolute, in the residual's units N and N·cm).
+
+Two paths evaluate the same CasADi functions (:mod:`codesign.stepper`):
+
+1. Fast path. A block of steps is one compiled CasADi call: a damped Newton method with a
+   rate-scaled predictor per step, chained with ``Function.mapaccum``, so no Python runs between
+   steps. The block returns each step's final residual norm, which is checked here.
+2. Recovery. At the first step of a block that missed the tolerance, the block is cut; that step
+   is re-solved by damped Newton with Armijo backtracking from several initial guesses, and if
+   that fails by halving the step (recursively, up to ``simulation.max_subdivisions`` times).
+   The fast path then resumes. Such steps are counted and listed (``recovered_steps``).
+   A step that cannot be recovered stops the run: the result has ``success=False`` and says at
+   which step and time, and with what residual.
+
+Figures of merit (MODEL.md): net displacement over the run, displacement of every cycle
+(x at cycle ends), third-cycle displacement, torque cost ⟨T²⟩ = mean of T_{n+1}² over the steps
+(the rectangle rule consistent with backward Euler) [N²·cm²], and, on request, the change of the
+figures when the step is halved.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import Model, build_model, params_from_problem, stroke_angle, stroke_grid
+from .problem import Problem
+from .stepper import Stepper
+
+BLOCK = 200  # steps per compiled call
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Sampled motion on the time grid (K+1 points).
+
+    t [s]; x [cm] body position; q (K+1, m) passive joint angles [rad]; phi1 [rad] link-1 angle;
+    torque [N·cm] actuator torque (torque[0] is NaN: it is defined by the step that ends at t_k).
+    """
+    t: np.ndarray
+    x: np.ndarray
+    q: np.ndarray
+    phi1: np.ndarray
+    torque: np.ndarray
+    v: np.ndarray  # (K+1, 1+m) velocities ẏ [cm/s, rad/s] (row 0: NaN)
+
+    @property
+    def y(self) -> np.ndarray:
+        return np.column_stack([self.x, self.q])
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Outcome of a forward simulation. Figures are over the completed steps only; when
+    ``success`` is False they are NaN and ``message`` says where and why the run stopped."""
+    success: bool
+    status: str
+    message: str
+    cycles: int
+    steps_per_cycle: int
+    net_displacement_cm: float
+    cycle_displacement_cm: tuple
+    third_cycle_displacement_cm: float
+    torque_cost_N2cm2: float
+    recovered_steps: tuple          # step indices (1-based: the step ending at t_k) that needed recovery
+    unrecovered_steps: int
+    max_residual: float             # largest accepted ‖G‖_∞ [N or N·cm]
+    wall_time_s: float
+    trajectory: Trajectory
+    halving: dict | None = None     # step-halving convergence figures, when asked
+    failed_step: int | None = None
+
+    def summary(self) -> dict:
+        """The JSON summary (no trajectory)."""
+        out = {
+            "success": self.success, "status": self.status, "message": self.message,
+            "cycles": self.cycles, "steps_per_cycle": self.steps_per_cycle,
+            "net_displacement_cm": self.net_displacement_cm,
+            "cycle_displacement_cm": list(self.cycle_displacement_cm),
+            "third_cycle_displacement_cm": self.third_cycle_displacement_cm,
+            "torque_cost_N2cm2": self.torque_cost_N2cm2,
+            "recovered_steps": len(self.recovered_steps),
+            "recovered_step_indices": list(self.recovered_steps),
+            "unrecovered_steps": self.unrecovered_steps,
+            "failed_step": self.failed_step,
+            "max_residual": self.max_residual,
+            "wall_time_s": self.wall_time_s,
+        }
+        if self.halving is not None:
+            out["step_halving"] = self.halving
+        return out
+
+
+_STEPPERS: dict = {}
+
+
+def _stepper(problem: Problem, model: Model | None = None) -> Stepper:
+    """Steppers are cached per (model structure, tolerance): building the rootfinder costs ~0.1 s."""
+    s = problem.simulation
+    key = (_structure_key(problem), s.newton_tol, s.max_newton_iter)
+    if key not in _STEPPERS:
+        _STEPPERS[key] = Stepper(model or build_model(problem), s.newton_tol, s.max_newton_iter,
+                                 block=BLOCK)
+    return _STEPPERS[key]
+
+
+def _structure_key(problem: Problem):
+    """Everything that shapes the symbolic model (not the numeric design in p)."""
+    d = problem.to_dict()
+    for k in ("k_plus", "k_minus", "damping", "theta_low_deg"):
+        d["design"].pop(k)
+    d["body"].pop("drag_N")
+    d["medium"].pop("depth_scale")
+    d.pop("simulation"); d.pop("name"); d.pop("codesign")
+    return repr(d)
+
+
+def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: int | None = None,
+             y0=None, halving: bool = False, p=None) -> SimulationResult:
+    """Simulate ``problem`` from the straight start (or from ``y0`` = (x, q)).
+
+    steps_per_cycle, cycles default to the problem's ``simulation`` section. ``halving=True`` runs
+    again with twice the steps per cycle and reports the relative change of the figures.
+    ``p`` overrides the parameter vector (see :class:`codesign.model.ParamLayout`).
+    """
+    t_start = time.perf_counter()
+    sim = problem.simulation
+    N = steps_per_cycle or sim.steps_per_cycle
+    C = cycles or sim.cycles
+    if N % 2 or N < 4:
+        raise ValueError(f"steps_per_cycle: must be an even integer >= 4, got {N}")
+    if N != sim.steps_per_cycle:
+        problem = problem.replace(**{"simulation.steps_per_cycle": N})
+    stepper = _stepper(problem)
+    model = stepper.model
+    ny = model.ny
+    p = params_from_problem(problem) if p is None else np.asarray(p, float)
+    T_period = problem.stroke.period_s
+    A = np.deg2rad(problem.stroke.amplitude_deg)
+    t, phi = stroke_grid(problem, N, C)
+    K = len(t) - 1
+    h = T_period / N
+
+    def stroke(tt):
+        return float(stroke_angle(tt, T_period, A))
+
+    Y = np.full((K + 1, ny), np.nan)
+    V = np.full((K + 1, ny), np.nan)
+    TQ = np.full(K + 1, np.nan)
+    Y[0] = np.zeros(ny) if y0 is None else np.asarray(y0, float)
+    rates = np.diff(phi) / h
+    v_last, rate_last = np.zeros(ny), rates[0]
+    recovered: list[int] = []
+    max_res = 0.0
+    k = 0                                     # steps done
+    B = stepper.block
+    failed, r_fast = None, math.nan
+    while k < K:
+        i0 = np.minimum(np.arange(k, k + B), K - 1)   # past the end: repeat the last step (ignored)
+        ys, vs, res, tq = stepper.fast_block(Y[k], v_last, rate_last,
+                                             np.vstack([phi[i0], phi[i0 + 1]]), h, p)
+        lim = min(B, K - k)
+        good = (res[:lim] <= sim.newton_tol) & np.all(np.isfinite(ys[:lim]), axis=1)
+        n_ok = lim if good.all() else int(np.argmin(good))
+        if n_ok:
+            Y[k + 1:k + 1 + n_ok], V[k + 1:k + 1 + n_ok] = ys[:n_ok], vs[:n_ok]
+            TQ[k + 1:k + 1 + n_ok] = tq[:n_ok]
+            max_res = max(max_res, float(res[:n_ok].max()))
+            k += n_ok
+            v_last, rate_last = V[k].copy(), rates[k - 1]
+        if n_ok == lim:
+            continue
+        # step k+1 missed the tolerance on the fast path: recover it
+        r_fast = float(res[n_ok])
+        out = stepper.robust_step(Y[k], v_last * (rates[k] / rate_last), t[k], h, p, stroke,
+                                  max_depth=sim.max_subdivisions)
+        if out is None:
+            failed = k + 1
+            break
+        y1, v1, T1, r1, _how = out
+        k += 1
+        Y[k], V[k], TQ[k] = y1, v1, T1
+        v_last, rate_last = v1.copy(), rates[k - 1]
+        max_res = max(max_res, r1)
+        recovered.append(k)
+    wall = time.perf_counter() - t_start
+    traj = Trajectory(t=t, x=Y[:, 0], q=Y[:, 1:], phi1=phi, torque=TQ, v=V)
+    if failed is not None:
+        msg = (f"step {failed} (t = {t[failed]:.6f} s, cycle {(failed - 1) // N + 1}) did not "
+               f"converge: fast-path residual {r_fast:.3e}, no recovery (damped Newton from 3 "
+               f"guesses, {sim.max_subdivisions} subdivisions) reached newton_tol "
+               f"{sim.newton_tol:g}")
+        nan = math.nan
+        return SimulationResult(False, "step_failed", msg, C, N, nan, tuple(), nan, nan,
+                                tuple(recovered), 1, max_res, wall, traj, failed_step=failed)
+    xs = Y[::N, 0]
+    cyc = tuple(float(d) for d in np.diff(xs))
+    msg = (f"{K} steps converged (max residual {max_res:.1e}); "
+           f"{len(recovered)} needed recovery")
+    result = SimulationResult(
+        True, "ok", msg, C, N, float(Y[-1, 0] - Y[0, 0]), cyc,
+        cyc[2] if len(cyc) >= 3 else math.nan, float(np.mean(TQ[1:] ** 2)),
+        tuple(recovered), 0, max_res, wall, traj)
+    if halving:
+        fine = simulate(problem, steps_per_cycle=2 * N, cycles=C, y0=y0, p=p)
+        result = _with_halving(result, fine)
+    return result
+
+
+def _rel(a: float, b: float) -> float:
+    return abs(a - b) / max(abs(b), 1e-300)
+
+
+def _with_halving(coarse: SimulationResult, fine: SimulationResult) -> SimulationResult:
+    import dataclasses
+    if not fine.success:
+        info = {"success": False, "message": f"halved-step run failed: {fine.message}"}
+    else:
+        info = {
+            "success": True,
+            "steps_per_cycle_fine": fine.steps_per_cycle,
+            "net_displacement_cm_fine": fine.net_displacement_cm,
+            "torque_cost_N2cm2_fine": fine.torque_cost_N2cm2,
+            "rel_change_net_displacement": _rel(coarse.net_displacement_cm,
+                                                fine.net_displacement_cm),
+            "rel_change_torque_cost": _rel(coarse.torque_cost_N2cm2, fine.torque_cost_N2cm2),
+        }
+    return dataclasses.replace(coarse, halving=info)
