@@ -390,3 +390,17 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
         key, value = parse_override(item)
         _set_dotted(raw, key, value)
     return problem_from_dict(raw)
+
+
+UNITS = {
+    "design.k_plus": "N·cm/rad", "design.k_minus": "N·cm/rad", "design.theta_low_deg": "deg",
+    "design.damping": "N·cm·s/rad", "design.smoothing_rad": "rad", "design.k_stop": "N·cm/rad",
+    "body.drag_N": "N", "body.drag_smoothing_cm_s": "cm/s", "medium.depth_scale": "-",
+    "stroke.period_s": "s", "stroke.amplitude_deg": "deg", "mechanism.link_length_cm": "cm",
+    "mechanism.plate_height_cm": "cm",
+}
+
+
+def unit_of(key: str) -> str:
+    """Unit of a dotted problem field, for labels ('' when unknown)."""
+    return UNITS.get(key, "")

@@ -72,7 +72,8 @@ class Stepper:
     tol: float
     max_iter: int
     block: int
-    _fast: ca.Function = field(init=False, repr=False)
+    block_function: ca.Function = field(init=False, repr=False)   # interpreted
+    _fast: ca.Function = field(init=False, repr=False)            # compiled (same graph)
 
     def __post_init__(self):
         mdl = self.model
@@ -89,7 +90,8 @@ class Stepper:
         y1 = y0 + h * v1
         T = mdl.torque(y1, v1, ph[1], rate, p)
         step = ca.Function("ie_step", [z, ph, h, p], [ca.vertcat(y1, v1, rate), ca.vertcat(res, T)])
-        self._fast = compiled(step.mapaccum("ie_block", self.block, [0], [0]))
+        self.block_function = step.mapaccum("ie_block", self.block, [0], [0])
+        self._fast = compiled(self.block_function)
 
     def fast_block(self, y0, v0, rate0, phis, h, p):
         """Run ``block`` steps; phis (2, block) = (φ1_n, φ1_{n+1}) per step.

@@ -1,0 +1,71 @@
+"""The command line: JSON output, files written, bad input leaves nothing behind."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from codesign.cli import main
+
+from .conftest import PROBLEMS, ROOT
+
+REF = str(PROBLEMS / "reference.yaml")
+
+
+def test_simulate_json_and_files(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["simulate", REF, "--set", "design.k_minus=100", "--json", "--out", str(out)])
+    assert rc == 0
+    s = json.loads(capsys.readouterr().out)
+    for key in ("net_displacement_cm", "cycle_displacement_cm", "torque_cost_N2cm2",
+                "unrecovered_steps", "success", "message", "wall_time_s"):
+        assert key in s
+    assert s["success"] is True and s["unrecovered_steps"] == 0
+    assert len(s["cycle_displacement_cm"]) == 10 and s["net_displacement_cm"] > 0
+    assert sorted(p.name for p in out.iterdir()) == ["problem.yaml", "simulate.png",
+                                                      "summary.json", "trajectory.csv"]
+    lines = (out / "trajectory.csv").read_text().splitlines()
+    assert lines[0].startswith("t_s,x_cm,phi1_rad,q2_rad") and len(lines) == 4002
+
+
+@pytest.mark.parametrize("override,match", [
+    ("design.k_minus=-5", "design.k_minus: must be a finite number >= 0 N·cm/rad, got -5"),
+    ("design.k_minus=[1,2]", "design.k_minus: must be a number or a list of 4 values"),
+    ("stroke.period_s=0", "stroke.period_s: must be a finite number > 0 s, got 0"),
+    ("design.typo=1", "design.typo: unknown key"),
+])
+def test_bad_input_exits_2_with_message_and_writes_nothing(tmp_path, capsys, override, match):
+    out = tmp_path / "never"
+    rc = main(["simulate", REF, "--set", override, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and match in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_malformed_yaml_from_the_shell(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: [oops\n")
+    proc = subprocess.run([sys.executable, "-m", "codesign", "simulate", str(bad), "--out",
+                           str(tmp_path / "o")], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 2
+    assert "malformed YAML" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_sweep_writes_table_and_figure(tmp_path, capsys):
+    out = tmp_path / "sw"
+    rc = main(["sweep", REF, "--param", "design.k_minus", "--values", "10,100,300",
+               "--set", "simulation.cycles=3", "--json", "--out", str(out)])
+    assert rc == 0
+    s = json.loads(capsys.readouterr().out)
+    assert [p["value"] for p in s["points"]] == [10, 100, 300]
+    assert all(p["success"] for p in s["points"])
+    assert (out / "sweep.png").stat().st_size > 1000
+    assert len((out / "sweep.csv").read_text().splitlines()) == 4
+
+
+def test_sweep_bad_values_fail_before_running(tmp_path, capsys):
+    rc = main(["sweep", REF, "--param", "design.k_minus", "--values", "10,-1",
+               "--out", str(tmp_path / "x")])
+    assert rc == 2 and "design.k_minus" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
