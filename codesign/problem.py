@@ -247,6 +247,88 @@ class Simulation:
         _integer("simulation.max_subdivisions", self.max_subdivisions, lo=0, hi=30)
 
 
+FREE_FIELDS = ("design.k_plus", "design.k_minus", "design.damping", "design.theta_low_deg")
+DEFAULT_BOUNDS = {"design.k_plus": (0.0, 700.0), "design.k_minus": (0.0, 700.0),
+                  "design.damping": (0.0, 1.0), "design.theta_low_deg": (-90.0, 0.0)}
+OBJECTIVES = ("max_displacement", "min_torque_cost")
+
+
+@dataclass(frozen=True)
+class Codesign:
+    """Settings of the periodic-cycle co-design NLP (see :mod:`codesign.nlp`).
+
+    free : design fields the NLP chooses (a scalar field frees one uniform value, a list one value
+        per joint); bounds : {field: [lo, hi]} in the field's unit (default: the paper's
+        [0, 700] N·cm/rad for stiffness, [-90, 0] deg for θ_low, [0, 1] N·cm·s/rad for damping);
+    objective : max_displacement (per cycle) or min_torque_cost (⟨T²⟩);
+    torque_budget_N2cm2 : with max_displacement, the constraint ⟨T²⟩ ≤ budget;
+    min_displacement_cm : with min_torque_cost, the constraint Δx ≥ this;
+    steps_per_cycle : the NLP's time grid (even); multistart : extra seeded starting designs;
+    seed : their seed; verify_rel_tol : re-simulation agreement needed for `verified`;
+    ipopt : extra IPOPT options (name → value), passed through.
+    """
+    free: tuple = ()
+    bounds: Mapping[str, Any] = field(default_factory=dict)
+    objective: str = "max_displacement"
+    torque_budget_N2cm2: float | None = None
+    min_displacement_cm: float | None = None
+    steps_per_cycle: int = 400
+    multistart: int = 0
+    seed: int = 0
+    verify_rel_tol: float = 0.01
+    ipopt: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        free = self.free
+        if isinstance(free, str):
+            free = (free,)
+        if not isinstance(free, (list, tuple)):
+            raise ProblemError(f"codesign.free: must be a list of fields from "
+                               f"{', '.join(FREE_FIELDS)}, got {_fmt(free)}")
+        for i, f in enumerate(free):
+            _choice(f"codesign.free[{i}]", f, FREE_FIELDS)
+        if len(set(free)) != len(free):
+            raise ProblemError(f"codesign.free: lists a field twice, got {list(free)}")
+        object.__setattr__(self, "free", tuple(free))
+        if not isinstance(self.bounds, Mapping):
+            raise ProblemError(f"codesign.bounds: must be a mapping field -> [lo, hi], "
+                               f"got {_fmt(self.bounds)}")
+        bounds = dict(DEFAULT_BOUNDS)
+        for key, b in self.bounds.items():
+            path = f"codesign.bounds.{key}"
+            _choice(path, key, FREE_FIELDS)
+            if not isinstance(b, (list, tuple)) or len(b) != 2:
+                raise ProblemError(f"{path}: must be [lo, hi], got {_fmt(b)}")
+            lo, hi = DEFAULT_BOUNDS[key]
+            unit = UNITS.get(key, "")
+            blo = _number(f"{path}[0]", b[0], lo=lo, hi=hi, unit=unit)
+            bhi = _number(f"{path}[1]", b[1], lo=blo, hi=hi, unit=unit)
+            if bhi <= blo:
+                raise ProblemError(f"{path}: must have lo < hi, got {list(b)}")
+            bounds[key] = (blo, bhi)
+        object.__setattr__(self, "bounds", bounds)
+        _choice("codesign.objective", self.objective, OBJECTIVES)
+        if self.torque_budget_N2cm2 is not None:
+            _number("codesign.torque_budget_N2cm2", self.torque_budget_N2cm2, lo=0, lo_open=True,
+                    unit="N²·cm²")
+        if self.min_displacement_cm is not None:
+            _number("codesign.min_displacement_cm", self.min_displacement_cm, unit="cm")
+        if self.objective == "min_torque_cost" and self.torque_budget_N2cm2 is not None:
+            raise ProblemError("codesign.torque_budget_N2cm2: goes with objective "
+                               "max_displacement, got it with min_torque_cost")
+        if self.objective == "max_displacement" and self.min_displacement_cm is not None:
+            raise ProblemError("codesign.min_displacement_cm: goes with objective "
+                               "min_torque_cost, got it with max_displacement")
+        _integer("codesign.steps_per_cycle", self.steps_per_cycle, lo=4, hi=100000, even=True)
+        _integer("codesign.multistart", self.multistart, lo=0, hi=1000)
+        _integer("codesign.seed", self.seed, lo=0)
+        _number("codesign.verify_rel_tol", self.verify_rel_tol, lo=0, hi=1, lo_open=True)
+        if not isinstance(self.ipopt, Mapping) or not all(isinstance(k, str) for k in self.ipopt):
+            raise ProblemError(f"codesign.ipopt: must be a mapping of IPOPT option names to "
+                               f"values, got {_fmt(self.ipopt)}")
+        object.__setattr__(self, "ipopt", dict(self.ipopt))
+
+
 @dataclass(frozen=True)
 class Problem:
     name: str
@@ -256,7 +338,7 @@ class Problem:
     body: Body
     medium: Medium
     simulation: Simulation
-    codesign: Mapping[str, Any] = field(default_factory=dict)
+    codesign: Codesign = field(default_factory=Codesign)
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.strip():
@@ -338,10 +420,8 @@ def problem_from_dict(raw: Any) -> Problem:
             raise ProblemError(f"{key}: required field is missing")
     kwargs = {k: _build(cls, raw[k], k) for k, cls in _SECTIONS.items()}
     kwargs["medium"] = _build_medium(raw["medium"])
-    codesign = raw.get("codesign") or {}
-    if not isinstance(codesign, Mapping):
-        raise ProblemError(f"codesign: must be a mapping, got {_fmt(codesign)}")
-    return Problem(name=raw["name"], codesign=copy.deepcopy(dict(codesign)), **kwargs)
+    codesign = _build(Codesign, copy.deepcopy(raw.get("codesign") or {}), "codesign")
+    return Problem(name=raw["name"], codesign=codesign, **kwargs)
 
 
 def _set_dotted(raw: dict, key: str, value: Any) -> None:

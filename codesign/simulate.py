@@ -232,3 +232,50 @@ def _with_halving(coarse: SimulationResult, fine: SimulationResult) -> Simulatio
             "rel_change_torque_cost": _rel(coarse.torque_cost_N2cm2, fine.torque_cost_N2cm2),
         }
     return dataclasses.replace(coarse, halving=info)
+
+
+@dataclass(frozen=True)
+class LimitCycle:
+    """The periodic motion reached by repeated simulation.
+
+    converged: the cycle-start state repeated to ``tol`` (‖Δq‖_∞ [rad] and the change of the
+    displacement per cycle [cm]); cycles: how many were simulated; last: the final cycle.
+    """
+    converged: bool
+    cycles: int
+    cycle_displacement_cm: float
+    torque_cost_N2cm2: float
+    last: SimulationResult
+    message: str
+
+
+def limit_cycle(problem: Problem, *, steps_per_cycle: int | None = None, y0=None, p=None,
+                max_cycles: int = 300, tol: float = 1e-7, chunk: int = 5) -> LimitCycle:
+    """Simulate cycle after cycle (from the straight start, or y0) until the cycle repeats."""
+    N = steps_per_cycle or problem.simulation.steps_per_cycle
+    y = np.zeros(problem.mechanism.links) if y0 is None else np.asarray(y0, float).copy()
+    done, prev_d, prev_q = 0, None, None
+    while done < max_cycles:
+        c = min(chunk, max_cycles - done)
+        res = simulate(problem, steps_per_cycle=N, cycles=c, y0=np.r_[0.0, y[1:]], p=p)
+        if not res.success:
+            return LimitCycle(False, done, math.nan, math.nan, res,
+                              f"simulation failed after {done} cycles: {res.message}")
+        done += c
+        tr = res.trajectory
+        qs = tr.q[::N]                         # cycle-start states of this chunk
+        ds = np.asarray(res.cycle_displacement_cm)
+        dq = np.max(np.abs(qs[-1] - qs[-2]))
+        dd = abs(ds[-1] - ds[-2]) if len(ds) > 1 else math.inf
+        y = tr.y[-1]
+        if dq <= tol and dd <= tol:
+            last = simulate(problem, steps_per_cycle=N, cycles=1, y0=np.r_[0.0, y[1:]], p=p)
+            return LimitCycle(True, done + 1, last.cycle_displacement_cm[0],
+                              last.torque_cost_N2cm2, last,
+                              f"cycle repeated after {done} cycles (Δq {dq:.1e} rad, "
+                              f"Δ(Δx) {dd:.1e} cm)")
+        prev_d, prev_q = ds[-1], qs[-1]
+    last = simulate(problem, steps_per_cycle=N, cycles=1, y0=np.r_[0.0, y[1:]], p=p)
+    return LimitCycle(False, done + 1, last.cycle_displacement_cm[0], last.torque_cost_N2cm2,
+                      last, f"cycle did not repeat to {tol:g} within {max_cycles} cycles "
+                            f"(last Δq {dq:.1e} rad, Δ(Δx) {dd:.1e} cm)")

@@ -152,6 +152,8 @@ def build_model(problem: Problem) -> Model:
 
     if des.spring == "hard_stop":
         tau = springs.hard_stop_torque(q, P["theta_low"], des.k_stop, des.smoothing_rad)
+    elif des.spring == "symmetric":              # k_minus follows k_plus: one stiffness per joint
+        tau = springs.asymmetric_torque(q, P["k_plus"], P["k_plus"], des.smoothing_rad)
     else:
         tau = springs.asymmetric_torque(q, P["k_plus"], P["k_minus"], des.smoothing_rad)
     tau = tau + springs.damper_torque(yd[1:], P["damping"])

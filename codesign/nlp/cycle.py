@@ -1,0 +1,241 @@
+"""One periodic locomotion cycle, transcribed with implicit Euler on the simulator's grid.
+
+Unknowns (a named layout, :class:`CycleLayout`): the states Y = (x, q) at t_0..t_N (ny × (N+1))
+and the scaled velocities Vs (ny × N), v_k = σ ∘ Vs_k with σ = (2 ω n L, 4ω, …, 4ω),
+ω = 2A/T the stroke rate: |Vs| ≤ 1 bounds the body speed by twice the appendage's tip speed and
+the joint rates by four times the stroke rate. Equations C(w, d) = 0:
+
+    x_0 = 0
+    Y_k − Y_{k−1} − h σ∘Vs_k = 0                       k = 1..N   (implicit Euler)
+    R(Y_k, σ∘Vs_k, φ1_k, Δφ1_k/h, p(d)) = 0            k = 1..N   (quasi-static balance)
+    q_N − q_0 = 0                                                 (periodicity)
+
+These are exactly the simulator's step equations (same CasADi ``residual``), so at a fixed design
+the solution is the simulator's limit cycle on the same grid. Figures: displacement per cycle
+Δx = x_N [cm] and ⟨T²⟩ = (1/N) Σ T_k² [N²·cm²].
+
+The equations are evaluated step-wise: one SX function per step, mapped over the N steps and
+compiled; its small dense Jacobian blocks are scattered into a sparse Jacobian (fixed pattern).
+:meth:`CycleEquations.solve_cycle` finds the periodic cycle at a fixed design by damped Newton
+(sparse LU); :meth:`CycleEquations.reduced` adds the gradients of the figures with respect to the
+design by the adjoint of the same Jacobian (implicit-function theorem).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..compile import compiled
+from ..model import build_model, stroke_grid
+from ..problem import Problem
+from .design import DesignSpace
+
+
+@dataclass(frozen=True)
+class CycleLayout:
+    """Index layout of w = (vec Y, vec Vs); Y column k at t_k, Vs column k−1 for step k."""
+    ny: int
+    N: int
+
+    @property
+    def nY(self) -> int:
+        return self.ny * (self.N + 1)
+
+    @property
+    def size(self) -> int:
+        return self.nY + self.ny * self.N
+
+    def Y(self, w):
+        return np.asarray(w[:self.nY]).reshape(self.N + 1, self.ny)
+
+    def Vs(self, w):
+        return np.asarray(w[self.nY:self.size]).reshape(self.N, self.ny)
+
+    def y_index(self, k, i):
+        return self.ny * k + i
+
+    def v_index(self, k, i):                  # step k = 1..N
+        return self.nY + self.ny * (k - 1) + i
+
+    def pack(self, Y, Vs):
+        return np.concatenate([np.asarray(Y).ravel(), np.asarray(Vs).ravel()])
+
+
+class CycleEquations:
+    """Periodic-cycle equations of a problem on N steps per cycle, for a design space."""
+
+    def __init__(self, problem: Problem, space: DesignSpace, N: int | None = None):
+        self.problem, self.space = problem, space
+        self.N = N = int(N or problem.codesign.steps_per_cycle)
+        self.model = model = build_model(problem)
+        ny, m = model.ny, model.ny - 1
+        self.layout = L = CycleLayout(ny, N)
+        t, phi = stroke_grid(problem, N, 1)
+        self.t, self.phi = t, phi
+        self.h = h = t[1] - t[0]
+        self.rates = np.diff(phi) / h
+        omega = 2 * np.deg2rad(problem.stroke.amplitude_deg) / problem.stroke.period_s
+        reach = problem.mechanism.links * problem.mechanism.link_length_cm
+        self.vscale = np.r_[2 * omega * reach, np.full(m, 4 * omega)]
+        npar = model.layout.size
+
+        yp, y, vs = (ca.SX.sym(n, ny) for n in ("yp", "y", "vs"))
+        p, ph, rt = ca.SX.sym("p", npar), ca.SX.sym("ph"), ca.SX.sym("rt")
+        v = ca.DM(self.vscale) * vs
+        g = ca.vertcat(y - yp - h * v, model.residual(y, v, ph, rt, p))
+        T = model.torque(y, v, ph, rt, p)
+        ins = [yp, y, vs, p, ph, rt]
+        self.step = ca.Function("cycle_step", ins, [g, T],
+                                ["yp", "y", "vs", "p", "phi1", "rate"], ["g", "T"])
+        self.dp_dd = space.S * (space.to_p_units * (space.hi - space.lo))[None, :]   # (npar, nd)
+        dp_dd = ca.DM(self.dp_dd)
+        jac = [ca.jacobian(g, a) for a in (yp, y, vs)] + [ca.mtimes(ca.jacobian(g, p), dp_dd)] + [
+            ca.jacobian(T, a) for a in (y, vs)] + [ca.mtimes(ca.jacobian(T, p), dp_dd)]
+        self.step_jac = ca.Function("cycle_step_jac", ins, [g, T] + jac)
+        self._map = compiled(self.step.map(N))
+        self._map_jac = compiled(self.step_jac.map(N))
+        self._pattern()
+
+    # -- sparsity pattern --------------------------------------------------------------
+    def _pattern(self):
+        L, ny, N = self.layout, self.layout.ny, self.N
+        m = ny - 1
+        self.n_eq = 1 + 2 * ny * N + m
+        rows, cols = [], []
+        blk_r = np.repeat(np.arange(2 * ny), ny)          # row-major dense (2ny × ny) block
+        blk_c = np.tile(np.arange(ny), 2 * ny)
+        for which in ("yp", "y", "vs"):
+            for k in range(1, N + 1):
+                r0 = 1 + 2 * ny * (k - 1)
+                if which == "yp":
+                    c0 = L.y_index(k - 1, 0)
+                elif which == "y":
+                    c0 = L.y_index(k, 0)
+                else:
+                    c0 = L.v_index(k, 0)
+                rows.append(r0 + blk_r)
+                cols.append(c0 + blk_c)
+        self._jr = np.concatenate(rows)
+        self._jc = np.concatenate(cols)
+        # constant rows: x_0 = 0; q_N − q_0 = 0
+        cr = [0] + [1 + 2 * ny * N + i for i in range(m)] * 2
+        cc = [L.y_index(0, 0)] + [L.y_index(N, 1 + i) for i in range(m)] + [
+            L.y_index(0, 1 + i) for i in range(m)]
+        cv = [1.0] + [1.0] * m + [-1.0] * m
+        self._cr, self._cc, self._cv = np.array(cr), np.array(cc), np.array(cv)
+
+    def _args(self, w, p):
+        L = self.layout
+        Y, Vs = L.Y(w), L.Vs(w)
+        P = np.repeat(np.asarray(p, float).reshape(-1, 1), self.N, axis=1)
+        return (Y[:-1].T, Y[1:].T, Vs.T, P, self.phi[1:][None, :], self.rates[None, :])
+
+    # -- evaluation --------------------------------------------------------------------
+    def residual(self, w, d):
+        """C(w, d) (n_eq,) and the torques T_k (N,)."""
+        G, T = self._map(*self._args(w, self.space.p_of(d)))
+        G, T = np.asarray(G), np.asarray(T).ravel()
+        L, ny = self.layout, self.layout.ny
+        Y = L.Y(w)
+        C = np.concatenate([[Y[0, 0]], G.T.ravel(), Y[-1, 1:] - Y[0, 1:]])
+        return C, T
+
+    def jacobian(self, w, d):
+        """C, T, sparse ∂C/∂w (csc), ∂C/∂d (dense n_eq × nd), and ∂T_k/∂(w, d) pieces.
+        The last evaluation is memoised (Newton's final Jacobian is the adjoint's)."""
+        key = (np.asarray(w, float).tobytes(), np.asarray(d, float).tobytes())
+        if getattr(self, "_last_key", None) == key:
+            return self._last
+        self._last_key, self._last = key, self._jacobian(w, d)
+        return self._last
+
+    def _jacobian(self, w, d):
+        out = [np.asarray(a) for a in self._map_jac(*self._args(w, self.space.p_of(d)))]
+        G, T, Jyp, Jy, Jvs, Jd_steps, Ty, Tvs, Td = out
+        ny, N = self.layout.ny, self.N
+        blocks = [B.reshape(2 * ny, N, ny).transpose(1, 0, 2).ravel() for B in (Jyp, Jy, Jvs)]
+        # Jyp etc. come as (2ny, N·ny): column block k is step k's dense Jacobian
+        data = np.concatenate([self._cv, *blocks])
+        rows = np.concatenate([self._cr, self._jr])
+        cols = np.concatenate([self._cc, self._jc])
+        Jw = sp.csc_matrix((data, (rows, cols)), shape=(self.n_eq, self.layout.size))
+        nd = self.space.size
+        Jd = np.zeros((self.n_eq, nd))
+        Jd[1:1 + 2 * ny * N] = Jd_steps.reshape(2 * ny, N, nd).transpose(1, 0, 2).reshape(
+            N * 2 * ny, nd)
+        Y = self.layout.Y(w)
+        C = np.concatenate([[Y[0, 0]], G.T.ravel(), Y[-1, 1:] - Y[0, 1:]])
+        return C, T.ravel(), Jw, Jd, (Ty.reshape(N, ny), Tvs.reshape(N, ny), Td.reshape(N, nd))
+
+    def figures(self, w, T):
+        """Displacement per cycle [cm] and ⟨T²⟩ [N²·cm²]."""
+        return float(self.layout.Y(w)[-1, 0]), float(np.mean(T ** 2))
+
+    def figure_gradients(self, w, T, Tjac):
+        """∂(Δx, ⟨T²⟩)/∂w (2 × nw) and ∂/∂d (2 × nd)."""
+        L, N, ny = self.layout, self.N, self.layout.ny
+        Ty, Tvs, Td = Tjac
+        gw = np.zeros((2, L.size))
+        gw[0, L.y_index(N, 0)] = 1.0
+        c = (2.0 / N) * T
+        gw[1, L.nY - ny * N:L.nY] += (c[:, None] * Ty).ravel()      # states Y_1..Y_N
+        gw[1, L.nY:] += (c[:, None] * Tvs).ravel()
+        gd = np.zeros((2, self.space.size))
+        gd[1] = c @ Td
+        return gw, gd
+
+    # -- initial guess from the simulator ------------------------------------------------
+    def guess_from_trajectory(self, traj):
+        """w from the last N steps of a simulated trajectory (shifted so x_0 = 0)."""
+        Y = traj.y[-self.N - 1:].copy()
+        Y[:, 0] -= Y[0, 0]
+        V = traj.v[-self.N:]
+        return self.layout.pack(Y, V / self.vscale)
+
+    # -- periodic cycle at a fixed design --------------------------------------------------
+    def solve_cycle(self, d, w0, tol: float = 1e-9, max_iter: int = 25):
+        """Damped Newton on C(w, d) = 0 from w0. Returns (w, ‖C‖_∞, iterations, lu); lu is None
+        when the tolerance was not reached (no progress over 8 iterations, or max_iter)."""
+        w = np.array(w0, float)
+        C, T, J, _, _ = self.jacobian(w, d)
+        r = np.max(np.abs(C))
+        best = [r]
+        for it in range(max_iter):
+            if r <= tol:
+                return w, r, it, spla.splu(J)
+            if len(best) > 8 and r > 0.5 * best[-9]:
+                return w, r, it, None              # stagnating: let the caller fall back
+            try:
+                lu = spla.splu(J)
+            except RuntimeError:                 # singular Jacobian
+                return w, r, it, None
+            dw = -lu.solve(C)
+            merit = C @ C
+            alpha = 1.0
+            while alpha >= 1e-4:
+                wt = w + alpha * dw
+                Ct, _ = self.residual(wt, d)
+                if np.all(np.isfinite(Ct)) and Ct @ Ct <= (1 - 1e-4 * alpha) * merit:
+                    break
+                alpha *= 0.5
+            else:
+                return w, r, it, None
+            w = wt
+            C, T, J, _, _ = self.jacobian(w, d)
+            r = np.max(np.abs(C))
+            best.append(min(r, best[-1]))
+        return w, r, max_iter, (spla.splu(J) if r <= tol else None)
+
+    def reduced(self, d, w, lu):
+        """Figures (Δx, ⟨T²⟩), their design gradients (2 × nd) and adjoints (2 × n_eq) at a
+        converged cycle w with factorised Jacobian ``lu``: dF/dd = ∂F/∂d − λᵀ ∂C/∂d,
+        (∂C/∂w)ᵀ λ = ∂F/∂w."""
+        C, T, J, Jd, Tjac = self.jacobian(w, d)
+        gw, gd = self.figure_gradients(w, T, Tjac)
+        lam = np.vstack([lu.solve(gw[i], trans="T") for i in range(2)])
+        grad = gd - lam @ Jd
+        return np.array(self.figures(w, T)), grad, lam

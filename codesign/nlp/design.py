@@ -1,0 +1,120 @@
+"""The co-design variables: which design fields the NLP chooses, and their scaling.
+
+Each free field becomes one variable (a scalar field in the problem: one uniform value for every
+joint) or one per passive joint (a list field). The optimiser sees d ∈ [0, 1]^nd,
+
+    value = lo + (hi − lo) d,
+
+so a unit step means the same fraction of every range (the stiffness range is 700 N·cm/rad, the
+velocities O(10)); without this scaling IPOPT's regularised steps mix units and diverge.
+The parameter vector of the model is p(d) = p_fixed + S value with a 0/1 matrix S.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import ParamLayout, params_from_problem
+from ..problem import Problem, ProblemError
+
+_BLOCK = {"design.k_plus": "k_plus", "design.k_minus": "k_minus", "design.damping": "damping",
+          "design.theta_low_deg": "theta_low"}
+
+
+@dataclass(frozen=True)
+class DesignSpace:
+    """Free design variables of a problem: names, bounds [field units], and the map to p."""
+    names: tuple            # e.g. ("k_minus[0]", …) or ("k_minus",) for a uniform value
+    fields: tuple           # the dotted field of each variable
+    lo: np.ndarray
+    hi: np.ndarray
+    S: np.ndarray           # (np, nd): p = p_fixed + S @ value_in_p_units
+    to_p_units: np.ndarray  # (nd,): deg → rad for θ_low, 1 otherwise
+    p_fixed: np.ndarray
+    uniform: tuple          # per free field: True when one value sets every joint
+
+    @property
+    def size(self) -> int:
+        return len(self.names)
+
+    @staticmethod
+    def from_problem(problem: Problem, free=None) -> "DesignSpace":
+        free = tuple(problem.codesign.free if free is None else free)
+        m = problem.mechanism.passive_joints
+        layout = ParamLayout(m)
+        p = params_from_problem(problem)
+        spring = problem.design.spring
+        names, fields, lo, hi, cols, conv, uniform = [], [], [], [], [], [], []
+        for f in free:
+            block = _BLOCK.get(f)
+            if block is None:
+                raise ProblemError(f"--free {f}: must be one of {', '.join(_BLOCK)}")
+            if spring == "symmetric" and f == "design.k_minus":
+                raise ProblemError("--free design.k_minus: a symmetric spring has one stiffness "
+                                   "per joint; free design.k_plus (k_minus follows it)")
+            if spring == "hard_stop" and f in ("design.k_plus", "design.k_minus"):
+                raise ProblemError(f"--free {f}: a hard_stop joint has no spring stiffness; "
+                                   f"free design.theta_low_deg")
+            if spring != "hard_stop" and f == "design.theta_low_deg":
+                raise ProblemError(f"--free {f}: only a hard_stop joint has a θ_low, got spring "
+                                   f"{spring!r}")
+            b_lo, b_hi = problem.codesign.bounds[f]
+            sl = layout.slice(block)
+            scale = np.pi / 180 if block == "theta_low" else 1.0
+            is_uniform = not isinstance(getattr(problem.design, f.split(".")[1]), tuple)
+            uniform.append(is_uniform)
+            groups = [list(range(sl.start, sl.stop))] if is_uniform else [[j] for j in
+                                                                          range(sl.start, sl.stop)]
+            for gi, g in enumerate(groups):
+                names.append(block if is_uniform else f"{block}[{gi}]")
+                fields.append(f)
+                lo.append(b_lo)
+                hi.append(b_hi)
+                col = np.zeros(layout.size)
+                col[g] = 1.0
+                cols.append(col)
+                conv.append(scale)
+                p[g] = 0.0
+        S = np.column_stack(cols) if cols else np.zeros((layout.size, 0))
+        return DesignSpace(tuple(names), tuple(fields), np.array(lo, float), np.array(hi, float),
+                           S, np.array(conv, float), p, tuple(uniform))
+
+    # --- maps --------------------------------------------------------------------------
+    def value(self, d):
+        """Scaled d ∈ [0,1] → values in field units (N·cm/rad, deg, N·cm·s/rad)."""
+        return self.lo + (self.hi - self.lo) * np.asarray(d)
+
+    def scaled(self, value):
+        return (np.asarray(value, float) - self.lo) / (self.hi - self.lo)
+
+    def p_of(self, d):
+        """Model parameter vector for scaled d (numeric or CasADi symbolic)."""
+        import casadi as ca
+        if isinstance(d, (ca.SX, ca.MX)):
+            val = ca.DM(self.lo) + ca.DM(self.hi - self.lo) * d
+            return ca.DM(self.p_fixed) + ca.mtimes(ca.DM(self.S), ca.DM(self.to_p_units) * val)
+        return self.p_fixed + self.S @ (self.to_p_units * self.value(d))
+
+    def start(self, problem: Problem) -> np.ndarray:
+        """Scaled d of the problem's own design, clipped into the bounds."""
+        p = params_from_problem(problem)
+        val = []
+        for j in range(self.size):
+            idx = int(np.argmax(self.S[:, j]))
+            val.append(p[idx] / self.to_p_units[j])
+        return np.clip(self.scaled(val), 0.0, 1.0)
+
+    def overrides(self, d) -> dict:
+        """Dotted-field overrides that put scaled d into a problem (lists per joint)."""
+        val = self.value(d)
+        out: dict = {}
+        for name, f, v in zip(self.names, self.fields, val):
+            if "[" in name:
+                out.setdefault(f, []).append(float(v))
+            else:
+                out[f] = float(v)
+        return out
+
+    def as_dict(self, d) -> dict:
+        return {n: float(v) for n, v in zip(self.names, self.value(d))}
