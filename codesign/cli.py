@@ -33,6 +33,25 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--param", required=True, help="dotted field to sweep, e.g. design.k_minus")
     w.add_argument("--values", required=True, help="start:stop:step, a comma list or [a, b]")
     w.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    o = sub.add_parser("solve", help="co-design: IPOPT over the periodic cycle and the design")
+    _add_problem_args(o)
+    o.add_argument("--free", action="append", default=[], metavar="dotted.key",
+                   help="free a design field (repeatable): a scalar field frees one uniform "
+                        "value, a list one value per joint")
+    o.add_argument("--warm-start", default=None, metavar="FILE",
+                   help="solution.npz (or its folder) of an earlier solve")
+    o.add_argument("--objective", choices=["max_displacement", "min_torque_cost"])
+    o.add_argument("--budget", type=float, default=None,
+                   help="with max_displacement: <T^2> <= budget [N^2·cm^2]")
+    o.add_argument("--min-displacement", type=float, default=None,
+                   help="with min_torque_cost: displacement per cycle >= this [cm]")
+    o.add_argument("--multistart", type=int, default=None,
+                   help="extra seeded starting designs (Latin hypercube)")
+    i = sub.add_parser("inspect", help="list the model's CasADi functions, the NLP's sparsity")
+    _add_problem_args(i)
+    i.add_argument("--free", action="append", default=[], metavar="dotted.key")
+    i.add_argument("--export", default=None, metavar="DIR",
+                   help="save the functions (*.casadi) and generated C code (model.c) here")
     return ap
 
 
@@ -124,7 +143,117 @@ def cmd_sweep(args) -> int:
     return 0 if res.success.all() else 3
 
 
-COMMANDS = {"simulate": cmd_simulate, "sweep": cmd_sweep}
+def _free_overrides(args) -> list[str]:
+    extra = []
+    if args.free:
+        extra.append("codesign.free=[" + ", ".join(args.free) + "]")
+    if args.objective:
+        extra.append(f"codesign.objective={args.objective}")
+    if args.budget is not None:
+        extra.append(f"codesign.torque_budget_N2cm2={args.budget}")
+    if args.min_displacement is not None:
+        extra.append(f"codesign.min_displacement_cm={args.min_displacement}")
+    if args.multistart is not None:
+        extra.append(f"codesign.multistart={args.multistart}")
+    return extra
+
+
+def cmd_solve(args) -> int:
+    import numpy as np
+
+    from . import plots, results
+    from .nlp import solve
+    from .nlp.cycle import CycleEquations
+    from .nlp.io import load_solution, solution_npz
+    from .simulate import Trajectory
+    problem = load_problem(args.problem, list(args.overrides) + _free_overrides(args))
+    if not problem.codesign.free:
+        raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus (or set "
+                           "codesign.free in the problem file)")
+    warm = load_solution(args.warm_start) if args.warm_start else None
+
+    def progress(msg):
+        print(f"[solve] {msg}", file=sys.stderr, flush=True)
+    try:
+        sol = solve(problem, warm_start=warm, progress=progress)
+    except ValueError as exc:
+        raise ProblemError(str(exc)) from None
+    summary = {"problem": problem.name, **sol.summary(), "versions": results.versions()}
+    out = _out_dir(args, problem, "solve")
+    files = {"problem.yaml": results.problem_yaml(problem),
+             "solution.json": results.to_json(summary)}
+    if sol.w.size:
+        from .nlp.design import DesignSpace
+        eq = CycleEquations(problem, DesignSpace.from_problem(problem), sol.steps_per_cycle)
+        C, T = eq.residual(sol.w, sol.d)
+        Y, V = eq.layout.Y(sol.w), eq.layout.Vs(sol.w) * eq.vscale
+        traj = Trajectory(t=eq.t, x=Y[:, 0], q=Y[:, 1:], phi1=eq.phi, torque=np.r_[np.nan, T],
+                          v=np.vstack([np.full(Y.shape[1], np.nan), V]))
+        header = ["t_s", "x_cm", "phi1_rad"] + [f"q{i + 2}_rad" for i in range(Y.shape[1] - 1)] \
+            + ["torque_Ncm"]
+        rows = ([float(traj.t[k]), float(traj.x[k]), float(traj.phi1[k]), *map(float, traj.q[k]),
+                 float(traj.torque[k])] for k in range(len(traj.t)))
+        files["cycle.csv"] = results.to_csv(header, rows)
+        files["solution.npz"] = solution_npz(sol)
+        files["solve.png"] = results.figure_png(
+            plots.solution_figure(sol, traj, eq.model, title=problem.name))
+    results.write_bundle(out, files)
+    if args.json:
+        print(results.to_json(summary), end="")
+    else:
+        print(f"{problem.name}: {sol.status}; {'verified' if sol.verified else 'NOT verified'}")
+        print(f"  {sol.message}")
+        for k, v in sol.design.items():
+            print(f"  {k:>14} = {v:10.4f}")
+        print(f"  displacement per cycle {sol.cycle_displacement_cm:.5f} cm, "
+              f"<T^2> {sol.torque_cost_N2cm2:.6g} N^2·cm^2")
+        print(f"  iterations {sol.iterations}, wall time {sol.wall_time_s:.1f} s; "
+              f"written to {out}/")
+    return 0 if sol.success else 3
+
+
+def cmd_inspect(args) -> int:
+    from . import inspect, results
+    overrides = list(args.overrides)
+    if args.free:
+        overrides.append("codesign.free=[" + ", ".join(args.free) + "]")
+    problem = load_problem(args.problem, overrides)
+    funcs = inspect.model_functions(problem)
+    tables = [inspect.function_table(f) for f in funcs.values()]
+    report = {"problem": problem.name, "functions": tables}
+    files = {"problem.yaml": results.problem_yaml(problem)}
+    if problem.codesign.free:
+        nlp, jac, hess = inspect.nlp_structure(problem)
+        report["nlp"] = nlp
+        files["sparsity.png"] = results.figure_png(inspect.spy_figure(
+            jac, hess, f"{problem.name}: joint cycle NLP, free {', '.join(nlp['free'])}"))
+    out = _out_dir(args, problem, "inspect")
+    files["inspect.json"] = results.to_json(report)
+    results.write_bundle(out, files)
+    if args.export:
+        inspect.export(funcs, args.export)
+    if args.json:
+        print(results.to_json(report), end="")
+        return 0
+    for t in tables:
+        ins = ", ".join(f"{i['name']}[{i['shape'][0]}x{i['shape'][1]}]" for i in t["inputs"])
+        outs = ", ".join(f"{o['name']}[{o['shape'][0]}x{o['shape'][1]}]" for o in t["outputs"])
+        print(f"{t['name']:>15}({ins}) -> ({outs})")
+    if "nlp" in report:
+        n = report["nlp"]
+        print(f"joint NLP on {n['steps_per_cycle']} steps/cycle, free {n['free']}: "
+              f"{n['variables']} variables, {n['constraints']} constraints")
+        print(f"  constraint Jacobian {n['jacobian']['shape']}: {n['jacobian']['nnz']} non-zeros; "
+              f"Lagrangian Hessian {n['hessian']['shape']}: {n['hessian']['nnz']} non-zeros "
+              f"({n['hessian']['stored']})")
+    else:
+        print("(no free design variables: pass --free to see the NLP's size and sparsity)")
+    print(f"written to {out}/" + (f"; functions exported to {args.export}/" if args.export else ""))
+    return 0
+
+
+COMMANDS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "solve": cmd_solve,
+            "inspect": cmd_inspect}
 
 
 def main(argv=None) -> int:

@@ -92,3 +92,38 @@ def plot_sweep(values, net, success, param: str, ax=None, label=None, unit: str 
     if label or (~success).any():
         ax.legend()
     return ax
+
+
+PAPER_K_MINUS = (700.0, 47.0, 28.0, 12.0)   # the paper's GA optimum (k+ = 700 on every joint)
+
+
+def plot_design(design_full: dict, ax=None, paper: bool = True):
+    """Stiffness per passive joint (proximal → distal), with the paper's GA design for scale."""
+    ax = _ax(ax)
+    kp, km = np.asarray(design_full["k_plus"]), np.asarray(design_full["k_minus"])
+    j = np.arange(len(kp)) + 2
+    ax.bar(j - 0.2, kp, 0.4, label="k+ (this design)", color="C0")
+    ax.bar(j + 0.2, km, 0.4, label="k− (this design)", color="C1")
+    if paper and len(kp) == len(PAPER_K_MINUS):
+        ax.plot(j + 0.2, PAPER_K_MINUS, "k_", ms=18, mew=2, label="paper GA k− (k+ = 700)")
+    ax.set_xticks(j)
+    ax.set_xlabel("passive joint (proximal → distal)")
+    ax.set_ylabel("stiffness [N·cm/rad]")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, axis="y")
+    return ax
+
+
+def solution_figure(sol, traj, model, title: str = ""):
+    fig, axs = plt.subplots(2, 2, figsize=(10, 7))
+    plot_body_x(traj, axs[0, 0])
+    plot_joint_angles(traj, axs[0, 1])
+    plot_torque(traj, axs[1, 0])
+    if "k_plus" in sol.design_full and sol.design_full["k_plus"]:
+        plot_design(sol.design_full, axs[1, 1])
+    state = ("optimal, verified" if sol.success else
+             f"NOT A VERIFIED OPTIMUM: {sol.status}, verified={sol.verified}")
+    fig.suptitle(f"{title}  Δx/cycle = {sol.cycle_displacement_cm:.4f} cm, ⟨T²⟩ = "
+                 f"{sol.torque_cost_N2cm2:.5g} N²·cm²  [{state}]", fontsize=9)
+    fig.tight_layout()
+    return fig

@@ -49,7 +49,7 @@ def _clean(o):
 
 
 def to_json(obj) -> str:
-    return json.dumps(_clean(obj), indent=2, allow_nan=False) + "\n"
+    return json.dumps(_clean(obj), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
 
 
 def to_csv(header: list[str], rows) -> str:

@@ -2,8 +2,8 @@
 
 Unknowns (a named layout, :class:`CycleLayout`): the states Y = (x, q) at t_0..t_N (ny × (N+1))
 and the scaled velocities Vs (ny × N), v_k = σ ∘ Vs_k with σ = (2 ω n L, 4ω, …, 4ω),
-ω = 2A/T the stroke rate: |Vs| ≤ 1 bounds the body speed by twice the appendage's tip speed and
-the joint rates by four times the stroke rate. Equations C(w, d) = 0:
+ω = 2A/T the stroke rate. The joint NLP bounds |Vs_x| ≤ 1 (the body no faster than twice the
+appendage's tip speed), |Vs_q| ≤ 3 (joint rates ≤ 12ω) and |q| ≤ π. Equations C(w, d) = 0:
 
     x_0 = 0
     Y_k − Y_{k−1} − h σ∘Vs_k = 0                       k = 1..N   (implicit Euler)
@@ -81,6 +81,10 @@ class CycleEquations:
         omega = 2 * np.deg2rad(problem.stroke.amplitude_deg) / problem.stroke.period_s
         reach = problem.mechanism.links * problem.mechanism.link_length_cm
         self.vscale = np.r_[2 * omega * reach, np.full(m, 4 * omega)]
+        # bounds of the joint NLP: |ẋ| ≤ 2 × tip speed, |q̇| ≤ 12ω (soft distal joints reach
+        # ~4.5ω), |q| ≤ π. They only keep IPOPT's trial points out of the saturated regime.
+        self.vs_bound = np.r_[1.0, np.full(m, 3.0)]
+        self.q_bound = np.pi
         npar = model.layout.size
 
         yp, y, vs = (ca.SX.sym(n, ny) for n in ("yp", "y", "vs"))
@@ -96,8 +100,31 @@ class CycleEquations:
         jac = [ca.jacobian(g, a) for a in (yp, y, vs)] + [ca.mtimes(ca.jacobian(g, p), dp_dd)] + [
             ca.jacobian(T, a) for a in (y, vs)] + [ca.mtimes(ca.jacobian(T, p), dp_dd)]
         self.step_jac = ca.Function("cycle_step_jac", ins, [g, T] + jac)
+        # second derivatives of ℓ_k = c T_k² / N − λ_kᵀ g_k in z_k = (yp, y, vs, d), for the
+        # exact reduced Hessian (p is affine in d, so ∂²/∂d² = dp_ddᵀ ∂²/∂p² dp_dd)
+        nd = space.size
+        dd = ca.SX.sym("dd", nd)
+        lam = ca.SX.sym("lam", 2 * ny)
+        cw = ca.SX.sym("c")
+        pe = p + ca.mtimes(dp_dd, dd)
+        ve = ca.DM(self.vscale) * vs
+        ge = ca.vertcat(y - yp - h * ve, model.residual(y, ve, ph, rt, pe))
+        Te = model.torque(y, ve, ph, rt, pe)
+        z = ca.vertcat(yp, y, vs, dd)
+        ell = cw * Te ** 2 / N - ca.dot(lam, ge)
+        Hz = ca.substitute(ca.hessian(ell, z)[0], dd, ca.DM.zeros(nd))
+        self.step_hess = ca.Function("cycle_step_hess", ins + [lam, cw], [ca.densify(Hz)])
         self._map = compiled(self.step.map(N))
         self._map_jac = compiled(self.step_jac.map(N))
+        self._map_hess = compiled(self.step_hess.map(N))
+        L_ = self.layout
+        idx = []
+        for k in range(1, N + 1):
+            idx.append(np.r_[L_.y_index(k - 1, 0) + np.arange(ny), L_.y_index(k, 0) + np.arange(ny),
+                             L_.v_index(k, 0) + np.arange(ny), L_.size + np.arange(nd)])
+        nz = 3 * ny + nd
+        self._hr = np.concatenate([np.repeat(ix, nz) for ix in idx])
+        self._hc = np.concatenate([np.tile(ix, nz) for ix in idx])
         self._pattern()
 
     # -- sparsity pattern --------------------------------------------------------------
@@ -171,6 +198,11 @@ class CycleEquations:
         C = np.concatenate([[Y[0, 0]], G.T.ravel(), Y[-1, 1:] - Y[0, 1:]])
         return C, T.ravel(), Jw, Jd, (Ty.reshape(N, ny), Tvs.reshape(N, ny), Td.reshape(N, nd))
 
+    def within_bounds(self, w) -> bool:
+        """Whether a cycle satisfies the joint NLP's variable bounds."""
+        return bool(np.all(np.abs(self.layout.Vs(w)) <= self.vs_bound) and
+                    np.all(np.abs(self.layout.Y(w)[:, 1:]) <= self.q_bound))
+
     def figures(self, w, T):
         """Displacement per cycle [cm] and ⟨T²⟩ [N²·cm²]."""
         return float(self.layout.Y(w)[-1, 0]), float(np.mean(T ** 2))
@@ -229,6 +261,24 @@ class CycleEquations:
             r = np.max(np.abs(C))
             best.append(min(r, best[-1]))
         return w, r, max_iter, (spla.splu(J) if r <= tol else None)
+
+    def reduced_hessian(self, d, w, lu, lam):
+        """Exact Hessians (2, nd, nd) of (Δx, ⟨T²⟩)(d) at a converged cycle: Zᵀ ∇²ℓ_i Z with
+        ℓ_i = F_i − λ_iᵀ C and Z = [dw/dd; I] = [−(∂C/∂w)⁻¹ ∂C/∂d; I]."""
+        L, N, ny, nd = self.layout, self.N, self.layout.ny, self.space.size
+        _, _, _, Jd, _ = self.jacobian(w, d)
+        Z = np.vstack([-lu.solve(Jd), np.eye(nd)]) if nd else np.zeros((L.size, 0))
+        args = self._args(w, self.space.p_of(d))
+        out = np.empty((2, nd, nd))
+        nz = 3 * ny + nd
+        for i, c in enumerate((0.0, 1.0)):          # Δx is linear in w; ⟨T²⟩ carries c = 1
+            lam_steps = lam[i, 1:1 + 2 * ny * N].reshape(N, 2 * ny).T
+            H = np.asarray(self._map_hess(*args, lam_steps, c))      # (nz, N·nz)
+            data = H.reshape(nz, N, nz).transpose(1, 0, 2).ravel()
+            Hs = sp.csr_matrix((data, (self._hr, self._hc)), shape=(L.size + nd, L.size + nd))
+            M = Z.T @ (Hs @ Z)
+            out[i] = 0.5 * (M + M.T)
+        return out
 
     def reduced(self, d, w, lu):
         """Figures (Δx, ⟨T²⟩), their design gradients (2 × nd) and adjoints (2 × n_eq) at a

@@ -98,6 +98,7 @@ class _Reduced:
         self.eq, self.problem = eq, problem
         self.anchors = [(None, w0)]       # (d, converged w) pairs, newest last
         self.cache: dict = {}
+        self.lus: dict = {}
         self.solves = 0
 
     def _cycle(self, d):
@@ -117,6 +118,8 @@ class _Reduced:
         if lu is None:
             return None
         self.anchors.append((np.array(d), w))
+        if not eq.within_bounds(w):          # outside the joint NLP's domain: not a candidate
+            return None
         return w, lu
 
     def eval(self, d):
@@ -129,32 +132,27 @@ class _Reduced:
                 w, lu = out
                 F, grad, lam = self.eq.reduced(d, w, lu)
                 self.cache[key] = (F, grad, lam, w)
+                self.lus[key] = lu
             if len(self.cache) > 64:
-                self.cache.pop(next(iter(self.cache)))
+                old = next(iter(self.cache))
+                self.cache.pop(old)
+                self.lus.pop(old, None)
         return self.cache[key]
 
 
-    def hessian(self, d, step: float = 1e-6):
-        """(2, nd, nd) Hessians of the figures in scaled d, by forward differences of the exact
-        adjoint gradients (each difference: a cycle re-solve from the cycle at d)."""
+    def hessian(self, d):
+        """(2, nd, nd) exact Hessians of the figures in scaled d (second-order adjoints)."""
         key = ("H", np.asarray(d, float).tobytes())
-        if key in self.cache:
-            return self.cache[key]
-        F, g0, _, w = self.eval(d)
-        nd = len(d)
-        H = np.full((2, nd, nd), np.nan)
-        if w is not None:
-            for j in range(nd):
-                h = step if d[j] + step <= 1.0 else -step
-                dj = np.array(d, float)
-                dj[j] += h
-                wj, _, _, lu = self.eq.solve_cycle(dj, w)
-                if lu is None:
-                    break
-                H[:, :, j] = (self.eq.reduced(dj, wj, lu)[1] - g0) / h
-            H = 0.5 * (H + H.transpose(0, 2, 1))
-        self.cache[key] = H
-        return H
+        if key not in self.cache:
+            F, g0, lam, w = self.eval(d)
+            nd = len(d)
+            if w is None:
+                H = np.full((2, nd, nd), np.nan)
+            else:
+                lu = self.lus[np.asarray(d, float).tobytes()]
+                H = self.eq.reduced_hessian(np.asarray(d, float), w, lu, lam)
+            self.cache[key] = H
+        return self.cache[key]
 
 
 class _FiguresCB(ca.Callback):
@@ -218,7 +216,7 @@ class _FiguresJacCB(ca.Callback):
 
 
 class _FiguresHessCB(ca.Callback):
-    """Second derivatives of (Δx, ⟨T²⟩): forward differences of the adjoint gradients."""
+    """Second derivatives of (Δx, ⟨T²⟩): exact, by second-order adjoints."""
 
     def __init__(self, red, nd, name, opts):
         ca.Callback.__init__(self)
@@ -264,7 +262,8 @@ def _objective_parts(problem: Problem, xs, ts):
     return f, g
 
 
-def _reduced_phase(eq, red, problem, d0, F0, ipopt_opts):
+def _reduced_phase(eq, red, problem, d0, F0, ipopt_opts, warm=None):
+    """IPOPT over the scaled design only (feasible path); warm = (lam_x0, lam_g0) or None."""
     nd = eq.space.size
     cb = _FiguresCB(red, nd)
     D = ca.MX.sym("d", nd)
@@ -276,11 +275,19 @@ def _reduced_phase(eq, red, problem, d0, F0, ipopt_opts):
     if g is not None:
         nlp["g"] = g[0](F)
         ubg = [_bound(problem, F0)]
-    opts = {"ipopt": {"tol": 1e-7, "acceptable_tol": 1e-5, "max_iter": 200, "print_level": 0,
+    opts = {"ipopt": {"tol": 1e-9, "acceptable_tol": 1e-7, "max_iter": 200, "print_level": 0,
+                      "sb": "yes",
                       "mu_init": 1e-3, "nlp_scaling_method": "none", **ipopt_opts},
             "print_time": False}
+    if warm is not None:
+        opts["ipopt"].update({"warm_start_init_point": "yes", "mu_init": 1e-6,
+                              "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9})
     S = ca.nlpsol("reduced", "ipopt", nlp, opts)
     kw = dict(x0=d0, lbx=0.0, ubx=1.0)
+    if warm is not None:
+        kw.update(lam_x0=warm[0])
+        if g is not None:
+            kw.update(lam_g0=warm[1])
     if g is not None:
         kw.update(lbg=-np.inf, ubg=ubg)
     sol = S(**kw)
@@ -327,7 +334,7 @@ def _joint_solver(eq: CycleEquations, problem: Problem, ipopt_opts: dict):
         gexpr.append(g[0](Fv) - bound)
     x = ca.vertcat(ca.vec(Y), ca.vec(Vs), D)
     nlp = {"x": x, "p": Par, "f": f(Fv), "g": ca.vertcat(*gexpr)}
-    opts = {"ipopt": {"tol": 1e-8, "max_iter": 300, "print_level": 0, "mu_init": 1e-6,
+    opts = {"ipopt": {"tol": 1e-8, "max_iter": 300, "print_level": 0, "sb": "yes", "mu_init": 1e-6,
                       "warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
                       "warm_start_bound_frac": 1e-9, "warm_start_slack_bound_push": 1e-9,
                       "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9,
@@ -337,8 +344,9 @@ def _joint_solver(eq: CycleEquations, problem: Problem, ipopt_opts: dict):
     lbx = np.full(L.size + nd, -np.inf)
     ubx = np.full(L.size + nd, np.inf)
     qmask = np.tile(np.r_[False, np.ones(ny - 1, bool)], N + 1)
-    lbx[:L.nY][qmask], ubx[:L.nY][qmask] = -np.pi, np.pi
-    lbx[L.nY:L.size], ubx[L.nY:L.size] = -1.0, 1.0
+    lbx[:L.nY][qmask], ubx[:L.nY][qmask] = -eq.q_bound, eq.q_bound
+    vb = np.tile(eq.vs_bound, N)
+    lbx[L.nY:L.size], ubx[L.nY:L.size] = -vb, vb
     lbx[L.size:], ubx[L.size:] = 0.0, 1.0
     n_g = eq.n_eq + (g is not None)
     lbg = np.r_[np.zeros(eq.n_eq), [-np.inf] * (g is not None)]
@@ -473,18 +481,14 @@ def solve(problem: Problem, *, free=None, warm_start: dict | None = None,
             raise ValueError(f"warm start: the solution has free variables "
                              f"{list(warm_start['space_names'])} on {int(warm_start['N'])} "
                              f"steps/cycle; this solve has {list(space.names)} on {N}")
-        d_best = np.clip(np.asarray(warm_start["d"], float), 0, 1)
-        say("warm start: re-solving the saved cycle for this problem")
-        w_best, r, _, lu = eq.solve_cycle(d_best, np.asarray(warm_start["w"], float))
-        if lu is None:
-            w_best = np.asarray(warm_start["w"], float)
-        F0 = np.asarray(warm_start["F0"], float)
-        lam_g0 = np.asarray(warm_start["lam_g"], float)
-        lam_x0 = np.asarray(warm_start["lam_x"], float)
-        if lam_g0.size != eq.n_eq + has_g or lam_x0.size != eq.layout.size + space.size:
-            lam_g0 = np.zeros(eq.n_eq + has_g)
-            lam_x0 = np.zeros(eq.layout.size + space.size)
-        starts_out = [{"from": "warm start", "design": space.as_dict(d_best)}]
+        d_user = np.clip(np.asarray(warm_start["d"], float), 0, 1)
+        w_init = np.asarray(warm_start["w"], float)
+        F0 = np.asarray(warm_start["F0"], float)      # keep the earlier solve's scaling
+        starts = [d_user]
+        nd = space.size
+        lx, lg = np.asarray(warm_start["lam_x"], float), np.asarray(warm_start["lam_g"], float)
+        red_warm = (lx[-nd:], lg[-1:] if has_g else None) if lx.size >= nd else None
+        say("warm start: the saved design, cycle and multipliers start the feasible-path phase")
     else:
         d_user = space.start(problem)
         say(f"limit cycle of the starting design ({N} steps/cycle)")
@@ -492,46 +496,54 @@ def solve(problem: Problem, *, free=None, warm_start: dict | None = None,
                          tol=1e-8)
         if not lc.last.success:
             return _failure(problem, space, eq, "initial_simulation_failed", lc.message, t0)
-        red = _Reduced(eq, eq.guess_from_trajectory(lc.last.trajectory), problem)
-        F0 = red.eval(d_user)[0]
-        if not np.all(np.isfinite(F0)):
-            return _failure(problem, space, eq, "initial_cycle_failed",
-                            "the periodic cycle of the starting design did not solve", t0)
-        a, b = _coefficients(problem, F0)
-        bound = _bound(problem, F0) if has_g else None
-        results = []
+        w_init = eq.guess_from_trajectory(lc.last.trajectory)
+        F0 = None
+        red_warm = None
         starts = _starts(problem, space, d_user, np.random.default_rng(cs.seed))
-        for i, ds in enumerate(starts):
-            say(f"start {i + 1}/{len(starts)}: feasible-path IPOPT over {space.size} variables")
-            d_opt, st, mu, _ = _reduced_phase(eq, red, problem, ds, F0, ipopt_opts)
-            red_iters += st["iter_count"]
-            F, grad, lam, w = red.eval(d_opt)
-            viol = 0.0 if not has_g or not np.all(np.isfinite(F)) else max(0.0, b @ F - bound)
-            results.append(dict(d=d_opt, F=F, grad=grad, lam=lam, w=w, mu=mu, viol=viol,
-                                status=st["return_status"], iters=st["iter_count"],
-                                hist=st.get("iterations", {})))
-            say(f"start {i + 1}: {st['return_status']} after {st['iter_count']} iterations, "
-                f"Δx {F[0]:.4f} cm, ⟨T²⟩ {F[1]:.5g} N²·cm²")
+    red = _Reduced(eq, w_init, problem)
+    F_start = red.eval(d_user)[0]
+    if not np.all(np.isfinite(F_start)):
+        return _failure(problem, space, eq, "initial_cycle_failed",
+                        "the periodic cycle of the starting design did not solve", t0)
+    if F0 is None:
+        F0 = F_start
+    a, b = _coefficients(problem, F0)
+    bound = _bound(problem, F0) if has_g else None
+    results = []
+    for i, ds in enumerate(starts):
+        say(f"start {i + 1}/{len(starts)}: feasible-path IPOPT over {space.size} variables")
+        d_opt, st, mu, _ = _reduced_phase(eq, red, problem, ds, F0, ipopt_opts,
+                                          warm=red_warm if i == 0 else None)
+        red_iters += st["iter_count"]
+        F, grad, lam, w = red.eval(d_opt)
+        viol = 0.0 if not has_g or not np.all(np.isfinite(F)) else max(0.0, b @ F - bound)
+        results.append(dict(d=d_opt, F=F, grad=grad, lam=lam, w=w, mu=mu, viol=viol,
+                            status=st["return_status"], iters=st["iter_count"],
+                            hist=st.get("iterations", {}), start=space.as_dict(ds)))
+        say(f"start {i + 1}: {st['return_status']} after {st['iter_count']} iterations, "
+            f"Δx {F[0]:.4f} cm, ⟨T²⟩ {F[1]:.5g} N²·cm²")
 
-        def rank(r):
-            if r["w"] is None or not np.all(np.isfinite(r["F"])):
-                return np.inf
-            return a @ r["F"] + 1e3 * r["viol"]
-        results.sort(key=rank)
-        best = results[0]
-        if best["w"] is None:
-            return _failure(problem, space, eq, "reduced_failed",
-                            "no start reached a solvable periodic cycle", t0)
-        starts_out = [{"design": space.as_dict(r["d"]), "cycle_displacement_cm": float(r["F"][0]),
-                       "torque_cost_N2cm2": float(r["F"][1]), "status": r["status"],
-                       "iterations": r["iters"]} for r in results]
-        w_best, d_best = best["w"], best["d"]
-        # multipliers of the joint NLP from the adjoints: ∇f + J^T λ + μ ∇g = 0
-        comb = a + (best["mu"][0] * b if has_g else 0.0)
-        lam_g0 = np.r_[-(comb @ best["lam"]), best["mu"] if has_g else []]
-        lam_x0 = np.r_[np.zeros(eq.layout.size), -(comb @ best["grad"])]
-        history = {k: [float(x) for x in v] for k, v in best["hist"].items()
-                   if k in ("obj", "inf_pr", "inf_du")}
+    def rank(r):
+        if r["w"] is None or not np.all(np.isfinite(r["F"])):
+            return np.inf
+        return a @ r["F"] + 1e3 * r["viol"]
+    results.sort(key=rank)
+    best = results[0]
+    if best["w"] is None:
+        return _failure(problem, space, eq, "reduced_failed",
+                        "no start reached a solvable periodic cycle", t0)
+    starts_out = [{"from": "warm start" if warm_start is not None else "start",
+                   "start": r["start"], "design": space.as_dict(r["d"]),
+                   "cycle_displacement_cm": float(r["F"][0]),
+                   "torque_cost_N2cm2": float(r["F"][1]), "status": r["status"],
+                   "iterations": r["iters"]} for r in results]
+    w_best, d_best = best["w"], best["d"]
+    # multipliers of the joint NLP from the adjoints: ∇f + J^T λ + μ ∇g = 0
+    comb = a + (best["mu"][0] * b if has_g else 0.0)
+    lam_g0 = np.r_[-(comb @ best["lam"]), best["mu"] if has_g else []]
+    lam_x0 = np.r_[np.zeros(eq.layout.size), -(comb @ best["grad"])]
+    history = {k: [float(x) for x in v] for k, v in best["hist"].items()
+               if k in ("obj", "inf_pr", "inf_du")}
 
     say("simultaneous IPOPT on the joint NLP (exact Hessian)")
     w_opt, d_opt, st, lam_g, lam_x = _polish(eq, problem, w_best, d_best, lam_g0, lam_x0, F0,

@@ -1,0 +1,62 @@
+"""Benchmark: the 8-variable joint-wise co-design (k+ and k− per passive joint), cold and warm.
+
+    python benchmarks/bench_codesign.py [--drag 2]
+
+1. Cold: from the uniform design k+ = 700, k− = 100 N·cm/rad on the reference problem.
+2. Warm: the same co-design after a small change of the problem (body drag 0 → 2 N), started
+   from the cold solution (design, cycle, multipliers; IPOPT warm-start options).
+Prints IPOPT iterations (feasible-path + joint NLP), wall times, the designs, and the ratios.
+The CasADi functions are compiled and cached on disk first, so compile time is not counted.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from codesign.nlp import solve
+from codesign.nlp.io import load_solution, solution_npz
+from codesign.problem import load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def show(tag, sol):
+    print(f"{tag}: {sol.status}, verified={sol.verified}, iterations {sol.iterations}, "
+          f"wall {sol.wall_time_s:.1f} s")
+    print(f"    Δx/cycle {sol.cycle_displacement_cm:.5f} cm, ⟨T²⟩ {sol.torque_cost_N2cm2:.6g} N²·cm²")
+    print("    k+ [N·cm/rad]:", np.round(sol.design_full["k_plus"], 2).tolist())
+    print("    k− [N·cm/rad]:", np.round(sol.design_full["k_minus"], 2).tolist())
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--drag", type=float, default=2.0, help="body drag of the warm run [N]")
+    args = ap.parse_args()
+    base = load_problem(ROOT / "problems" / "reference.yaml", [
+        "design.k_plus=[700,700,700,700]", "design.k_minus=[100,100,100,100]",
+        "codesign.free=[design.k_plus, design.k_minus]"])
+    t0 = time.perf_counter()
+    solve(base.replace(**{"codesign.ipopt": {"max_iter": 1}}))   # build + compile, not timed
+    print(f"warm-up (model build, compile, caches): {time.perf_counter() - t0:.1f} s")
+    cold = solve(base)
+    show("cold, F_b = 0 N", cold)
+    tmp = ROOT / "results" / "bench_codesign"
+    tmp.mkdir(parents=True, exist_ok=True)
+    (tmp / "solution.npz").write_bytes(solution_npz(cold))
+    changed = base.replace(**{"body.drag_N": args.drag})
+    warm = solve(changed, warm_start=load_solution(tmp / "solution.npz"))
+    show(f"warm, F_b = {args.drag:g} N", warm)
+    ref = solve(changed)
+    show(f"cold, F_b = {args.drag:g} N (for comparison)", ref)
+    print(f"warm / cold iterations (same problem, F_b = {args.drag:g} N): "
+          f"{warm.iterations['total']} / {ref.iterations['total']} = "
+          f"{warm.iterations['total'] / max(ref.iterations['total'], 1):.2f}")
+    print(f"warm / cold wall time: {warm.wall_time_s:.1f} / {ref.wall_time_s:.1f} s = "
+          f"{warm.wall_time_s / ref.wall_time_s:.2f}")
+
+
+if __name__ == "__main__":
+    main()

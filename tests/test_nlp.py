@@ -1,0 +1,159 @@
+"""The periodic-cycle NLP: agreement with the simulator, gradients, optimum, failure reporting."""
+import json
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from codesign.cli import main
+from codesign.model import params_from_problem
+from codesign.nlp import CycleEquations, DesignSpace, solve
+from codesign.nlp.io import load_solution
+from codesign.problem import ProblemError
+from codesign.simulate import limit_cycle
+
+from .conftest import PROBLEMS
+
+REF = str(PROBLEMS / "reference.yaml")
+
+
+@pytest.fixture(scope="module")
+def uniform(reference):
+    return reference.replace(**{"codesign.free": ["design.k_minus"]})
+
+
+@pytest.mark.parametrize("km", [47, 100, 300])
+def test_fixed_design_cycle_equals_simulator_limit_cycle(reference, km):
+    pr = reference.replace(**{"design.k_minus": km})
+    space = DesignSpace.from_problem(pr, free=())
+    eq = CycleEquations(pr, space, 400)
+    lc = limit_cycle(pr, steps_per_cycle=400, tol=1e-10)
+    assert lc.converged
+    w0 = eq.guess_from_trajectory(lc.last.trajectory)
+    # start Newton away from the simulated cycle, so the agreement is not by construction
+    w, r, _, lu = eq.solve_cycle(np.zeros(0), w0 + 1e-3 * np.sin(np.arange(w0.size)))
+    assert lu is not None and r <= 1e-9
+    dx, T2 = eq.figures(w, eq.residual(w, np.zeros(0))[1])
+    assert dx == pytest.approx(lc.cycle_displacement_cm, rel=1e-6)
+    assert T2 == pytest.approx(lc.torque_cost_N2cm2, rel=1e-6)
+
+
+def test_adjoint_gradient_matches_finite_differences(reference):
+    pr = reference.replace(**{"design.k_minus": [100, 60, 40, 20],
+                              "design.k_plus": [700, 500, 300, 100]})
+    space = DesignSpace.from_problem(pr, free=("design.k_minus", "design.k_plus"))
+    eq = CycleEquations(pr, space, 200)
+    d = space.start(pr)
+    lc = limit_cycle(pr, steps_per_cycle=200, tol=1e-10)
+    w, r, _, lu = eq.solve_cycle(d, eq.guess_from_trajectory(lc.last.trajectory))
+    F, grad, _ = eq.reduced(d, w, lu)
+
+    def figures_at(dd):
+        ww, rr, _, ok = eq.solve_cycle(dd, w)
+        assert ok is not None and rr <= 1e-9
+        return np.array(eq.figures(ww, eq.residual(ww, dd)[1]))
+    for j in range(space.size):
+        e = np.zeros(space.size)
+        e[j] = 1e-5
+        fd = (figures_at(d + e) - figures_at(d - e)) / 2e-5
+        for i in range(2):    # central differences: truncation ~1e-10 relative, noise ~1e-9/1e-5
+            assert grad[i, j] == pytest.approx(fd[i], rel=1e-5, abs=1e-6 * abs(F[i]))
+
+
+def test_uniform_optimum_agrees_with_fine_simulation_sweep(uniform):
+    sol = solve(uniform)
+    assert sol.status == "Solve_Succeeded" and sol.verified and sol.success
+    k_opt = sol.design["k_minus"]
+    ks = np.arange(80.0, 105.01, 0.5)
+    sweep = [limit_cycle(uniform.replace(**{"design.k_minus": float(k)}), steps_per_cycle=400,
+                         tol=1e-10).cycle_displacement_cm for k in ks]
+    best = int(np.argmax(sweep))
+    assert abs(ks[best] - k_opt) <= 0.5                     # the sweep's grid spacing
+    assert sol.cycle_displacement_cm >= max(sweep) - 1e-9   # no grid point beats the optimum
+    assert sol.cycle_displacement_cm - max(sweep) < 1e-3    # and the sweep nearly reaches it
+
+
+def test_non_converged_solve_is_reported_not_returned_as_success(uniform):
+    pr = uniform.replace(**{"codesign.ipopt": {"max_iter": 1}, "design.k_minus": 400})
+    sol = solve(pr)
+    assert not sol.success
+    assert sol.status != "Solve_Succeeded"
+    assert sol.status in sol.message and "not an optimum" in sol.message
+
+
+def test_design_space_errors(reference):
+    sym = reference.replace(**{"design.spring": "symmetric", "design.k_plus": 100,
+                               "design.k_minus": 100})
+    with pytest.raises(ProblemError, match=r"free design\.k_plus \(k_minus follows it\)"):
+        DesignSpace.from_problem(sym, free=("design.k_minus",))
+    with pytest.raises(ProblemError, match=r"only a hard_stop joint has a θ_low"):
+        DesignSpace.from_problem(reference, free=("design.theta_low_deg",))
+    with pytest.raises(ProblemError, match=r"codesign\.free\[0\]: must be one of"):
+        reference.replace(**{"codesign.free": ["design.stiffness"]})
+    with pytest.raises(ProblemError, match=r"codesign\.bounds\.design\.k_minus\[1\]"):
+        reference.replace(**{"codesign.bounds": {"design.k_minus": [0, 900]}})
+
+
+def test_per_joint_free_field_and_scaling(reference):
+    pr = reference.replace(**{"design.k_minus": [700, 47, 28, 12]})
+    space = DesignSpace.from_problem(pr, free=("design.k_minus",))
+    assert space.names == ("k_minus[0]", "k_minus[1]", "k_minus[2]", "k_minus[3]")
+    d = space.start(pr)
+    np.testing.assert_allclose(space.value(d), [700, 47, 28, 12])
+    np.testing.assert_allclose(space.p_of(d), params_from_problem(pr))
+    assert space.overrides(d) == {"design.k_minus": [700.0, 47.0, 28.0, 12.0]}
+
+
+def test_solve_cli_json_solution_and_warm_start(tmp_path, capsys):
+    out = tmp_path / "s"
+    rc = main(["solve", REF, "--free", "design.k_minus", "--json", "--out", str(out)])
+    assert rc == 0
+    s = json.loads(capsys.readouterr().out)
+    for key in ("status", "success", "verified", "design", "cycle_displacement_cm",
+                "torque_cost_N2cm2", "verification", "iterations", "wall_time_s"):
+        assert key in s
+    assert s["status"] == "Solve_Succeeded" and s["verified"]
+    assert len(s["design_full"]["k_plus"]) == 4 and len(s["design_full"]["k_minus"]) == 4
+    assert {"cycle.csv", "solution.json", "solution.npz", "solve.png"} <= {
+        p.name for p in out.iterdir()}
+    warm = load_solution(out)
+    assert warm["space_names"] == ["k_minus"]
+    rc = main(["solve", REF, "--free", "design.k_minus", "--set", "body.drag_N=2",
+               "--warm-start", str(out / "solution.npz"), "--json", "--out", str(tmp_path / "w")])
+    assert rc == 0
+    s2 = json.loads(capsys.readouterr().out)
+    assert s2["status"] == "Solve_Succeeded" and s2["verified"]
+    assert s2["starts"][0]["from"] == "warm start"
+
+
+def test_warm_start_must_match_free_variables(tmp_path, capsys):
+    out = tmp_path / "s"
+    assert main(["solve", REF, "--free", "design.k_minus", "--out", str(out)]) == 0
+    rc = main(["solve", REF, "--set", "design.k_minus=[100,100,100,100]", "--free",
+               "design.k_minus", "--warm-start", str(out), "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "warm start" in err and not (tmp_path / "x").exists()
+
+
+def test_solve_requires_free_variables(tmp_path, capsys):
+    assert main(["solve", REF, "--out", str(tmp_path / "o")]) == 2
+    assert "codesign.free: nothing to choose" in capsys.readouterr().err
+
+
+def test_exported_residual_matches_in_memory(reference, tmp_path, capsys):
+    assert main(["inspect", REF, "--free", "design.k_minus", "--export", str(tmp_path / "e"),
+                 "--json", "--out", str(tmp_path / "i")]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["nlp"]["variables"] == 5 * 401 + 5 * 400 + 1
+    assert report["nlp"]["constraints"] == 1 + 2 * 5 * 400 + 4
+    assert report["nlp"]["jacobian"]["nnz"] > 0 and (tmp_path / "i" / "sparsity.png").exists()
+    loaded = ca.Function.load(str(tmp_path / "e" / "residual.casadi"))
+    from codesign.model import build_model
+    mem = build_model(reference).residual
+    rng = np.random.default_rng(0)
+    p = params_from_problem(reference)
+    for _ in range(5):
+        args = (rng.normal(size=5), rng.normal(size=5) * 5, rng.uniform(0, 3), 5.4, p)
+        np.testing.assert_array_equal(np.asarray(loaded(*args)), np.asarray(mem(*args)))
+    assert "casadi_f0" in (tmp_path / "e" / "model.c").read_text() or \
+        "residual" in (tmp_path / "e" / "model.c").read_text()
