@@ -33,3 +33,7 @@ simulation:
   newton_tol: 1.0e-9
   max_newton_iter: 50
   max_subdivisions: 8
+codesign:                  # what `codesign solve` chooses (the model above is unaffected)
+  free: [design.k_minus]   # a scalar field: one uniform k- for every joint (k+ stays 700)
+  objective: max_displacement
+  steps_per_cycle: 400

@@ -136,7 +136,7 @@ def test_warm_start_must_match_free_variables(tmp_path, capsys):
 
 
 def test_solve_requires_free_variables(tmp_path, capsys):
-    assert main(["solve", REF, "--out", str(tmp_path / "o")]) == 2
+    assert main(["solve", REF, "--set", "codesign.free=[]", "--out", str(tmp_path / "o")]) == 2
     assert "codesign.free: nothing to choose" in capsys.readouterr().err
 
 

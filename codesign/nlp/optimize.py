@@ -275,7 +275,8 @@ def _reduced_phase(eq, red, problem, d0, F0, ipopt_opts, warm=None):
     if g is not None:
         nlp["g"] = g[0](F)
         ubg = [_bound(problem, F0)]
-    opts = {"ipopt": {"tol": 1e-9, "acceptable_tol": 1e-7, "max_iter": 200, "print_level": 0,
+    opts = {"show_eval_warnings": False,
+            "ipopt": {"tol": 1e-9, "acceptable_tol": 1e-7, "max_iter": 200, "print_level": 0,
                       "sb": "yes",
                       "mu_init": 1e-3, "nlp_scaling_method": "none", **ipopt_opts},
             "print_time": False}
