@@ -6,9 +6,11 @@ Exit codes: 0 success; 2 bad input (nothing written); 3 the computation ran but 
 from __future__ import annotations
 
 import argparse
-import json
+import dataclasses
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from .problem import ProblemError, load_problem, unit_of
 
@@ -52,6 +54,23 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--free", action="append", default=[], metavar="dotted.key")
     i.add_argument("--export", default=None, metavar="DIR",
                    help="save the functions (*.casadi) and generated C code (model.c) here")
+    r = sub.add_parser("pareto", help="ε-constraint front of Δx/cycle vs <T^2>, warm-started")
+    _add_problem_args(r)
+    r.add_argument("--free", action="append", default=[], metavar="dotted.key")
+    r.add_argument("--points", type=int, default=10)
+    r.add_argument("--cold", action="store_true", help="solve every point cold (no warm starts)")
+    f = sub.add_parser("fronts", help="the paper's design families on one normalised figure")
+    _add_problem_args(f)
+    f.add_argument("--points", type=int, default=10)
+    f.add_argument("--quick", action="store_true", help="4 points per front, 7 hard-stop angles")
+    b = sub.add_parser("baseline", help="the paper's evolutionary search (differential evolution)")
+    _add_problem_args(b)
+    b.add_argument("--free", action="append", default=[], metavar="dotted.key")
+    b.add_argument("--generations", type=int, default=200)
+    b.add_argument("--population", type=int, default=None,
+                   help="default: the paper's min(max(10·nvars, 40), 100)")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     return ap
 
 
@@ -252,8 +271,144 @@ def cmd_inspect(args) -> int:
     return 0
 
 
+def _front_rows(front):
+    header = ["kind", "budget_N2cm2", "cycle_displacement_cm", "torque_cost_N2cm2", "status",
+              "verified", "non_dominated", "warm", "iterations", "wall_time_s", "design"]
+    rows = [[p.kind, p.budget_N2cm2 if p.budget_N2cm2 is not None else float("nan"),
+             p.cycle_displacement_cm, p.torque_cost_N2cm2, p.status, p.verified, p.non_dominated,
+             p.warm, p.iterations, p.wall_time_s,
+             " ".join(f"{k}={v:.4g}" for k, v in p.design.items())] for p in front.points]
+    return header, rows
+
+
+def cmd_pareto(args) -> int:
+    from . import results
+    from .fronts import pareto_figure
+    from .pareto import pareto_front
+    overrides = list(args.overrides)
+    if args.free:
+        overrides.append("codesign.free=[" + ", ".join(args.free) + "]")
+    problem = load_problem(args.problem, overrides)
+    if not problem.codesign.free:
+        raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus")
+    if args.points < 2:
+        raise ProblemError(f"--points: must be an integer >= 2, got {args.points}")
+    front = pareto_front(problem, args.points, warm=not args.cold,
+                         progress=lambda m: print(f"[pareto] {m}", file=sys.stderr, flush=True))
+    summary = {"problem": problem.name, "free": list(front.free), "points": [
+        p.row() for p in front.points], "wall_time_s": front.wall_time_s,
+        "iterations": front.iterations, "versions": results.versions()}
+    header, rows = _front_rows(front)
+    out = _out_dir(args, problem, "pareto")
+    results.write_bundle(out, {"problem.yaml": results.problem_yaml(problem),
+                               "pareto.json": results.to_json(summary),
+                               "pareto.csv": results.to_csv(header, rows),
+                               "pareto.png": results.figure_png(pareto_figure(front))})
+    if args.json:
+        print(results.to_json(summary), end="")
+    else:
+        print(f"{'kind':>16} {'Δx [cm]':>9} {'<T^2> [N^2·cm^2]':>17}  status")
+        for p in front.points:
+            flag = "" if (p.success and p.verified) else "  <- NOT a verified optimum"
+            print(f"{p.kind:>16} {p.cycle_displacement_cm:9.4f} {p.torque_cost_N2cm2:17.6g}  "
+                  f"{p.status}{' (dominated)' if not p.non_dominated and p.verified else ''}"
+                  f"{flag}")
+        print(f"{len(front.points)} points, {front.iterations} IPOPT iterations, "
+              f"{front.wall_time_s:.1f} s; written to {out}/")
+    ok = all(p.success and p.verified for p in front.points)
+    return 0 if ok else 3
+
+
+def cmd_fronts(args) -> int:
+    from . import results
+    from .fronts import all_fronts, families_figure
+    problem = load_problem(args.problem, list(args.overrides))
+    thetas = np.linspace(0, -90, 7 if args.quick else 19)
+    fam = all_fronts(problem, points=4 if args.quick else args.points, thetas=thetas,
+                     progress=lambda m: print(f"[fronts] {m}", file=sys.stderr, flush=True))
+    summary = {"problem": problem.name, "reference_cycle_displacement_cm": fam.reference_cm,
+               "reference_torque_cost_N2cm2": fam.reference_N2cm2,
+               "fronts": {k: [p.row() for p in f.points] for k, f in fam.fronts.items()},
+               "hard_stop": [dataclasses.asdict(p) for p in fam.hard_stop],
+               "wall_time_s": fam.wall_time_s, "versions": results.versions()}
+    header, _ = _front_rows(next(iter(fam.fronts.values())))
+    rows = []
+    for k, f in fam.fronts.items():
+        rows += [[k, *r] for r in _front_rows(f)[1]]
+    rows += [["hard stop", f"theta_low_deg={p.theta_low_deg:g}", float("nan"),
+              p.cycle_displacement_cm, p.torque_cost_N2cm2,
+              "ok" if p.success and p.converged else p.message, p.success and p.converged,
+              "", False, 0, float("nan"), ""] for p in fam.hard_stop]
+    out = _out_dir(args, problem, "fronts")
+    results.write_bundle(out, {"problem.yaml": results.problem_yaml(problem),
+                               "fronts.json": results.to_json(summary),
+                               "fronts.csv": results.to_csv(["family"] + header, rows),
+                               "fronts.png": results.figure_png(families_figure(fam))})
+    if args.json:
+        print(results.to_json(summary), end="")
+    else:
+        print(f"written to {out}/ in {fam.wall_time_s:.1f} s")
+    return 0
+
+
+def cmd_baseline(args) -> int:
+    from . import results
+    from .baselines import evolutionary_baseline
+    from .simulate import limit_cycle
+    overrides = list(args.overrides)
+    if args.free:
+        overrides.append("codesign.free=[" + ", ".join(args.free) + "]")
+    problem = load_problem(args.problem, overrides)
+    if not problem.codesign.free:
+        raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus")
+    if args.generations < 1:
+        raise ProblemError(f"--generations: must be an integer >= 1, got {args.generations}")
+    res = evolutionary_baseline(problem, generations=args.generations,
+                                population=args.population, seed=args.seed,
+                                workers=args.workers,
+                                progress=lambda m: print(f"[baseline] {m}", file=sys.stderr,
+                                                         flush=True))
+    from .nlp.design import DesignSpace
+    best = problem.replace(**DesignSpace.from_problem(problem).overrides(res.d))
+    lc = limit_cycle(best, steps_per_cycle=problem.simulation.steps_per_cycle)
+    summary = {"problem": problem.name, "method": "scipy differential_evolution",
+               "design": res.design, "third_cycle_displacement_cm": res.third_cycle_displacement_cm,
+               "limit_cycle_displacement_cm": lc.cycle_displacement_cm,
+               "limit_cycle_converged": lc.converged, "nfev": res.nfev,
+               "generations": res.generations, "population": res.population, "seed": args.seed,
+               "wall_time_s": res.wall_time_s, "message": res.message,
+               "versions": results.versions()}
+    out = _out_dir(args, problem, "baseline")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    g = [h[0] for h in res.history]
+    ax.plot(g, [h[1] for h in res.history], "-", color="C3")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("best third-cycle displacement [cm]")
+    ax.set_title(f"differential evolution, population {res.population}, seed {args.seed}",
+                 fontsize=9)
+    ax.grid(alpha=0.3)
+    results.write_bundle(out, {
+        "problem.yaml": results.problem_yaml(problem),
+        "baseline.json": results.to_json(summary),
+        "history.csv": results.to_csv(["generation", "best_third_cycle_displacement_cm",
+                                       "wall_time_s"], res.history),
+        "history.png": results.figure_png(fig)})
+    if args.json:
+        print(results.to_json(summary), end="")
+    else:
+        print(f"best third-cycle displacement {res.third_cycle_displacement_cm:.4f} cm after "
+              f"{res.nfev} simulations ({res.wall_time_s:.1f} s); limit cycle "
+              f"{lc.cycle_displacement_cm:.4f} cm/cycle")
+        for k, v in res.design.items():
+            print(f"  {k:>14} = {v:10.4f}")
+        print(f"written to {out}/")
+    return 0
+
+
 COMMANDS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "solve": cmd_solve,
-            "inspect": cmd_inspect}
+            "inspect": cmd_inspect, "pareto": cmd_pareto, "fronts": cmd_fronts,
+            "baseline": cmd_baseline}
 
 
 def main(argv=None) -> int:

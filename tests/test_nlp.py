@@ -157,3 +157,13 @@ def test_exported_residual_matches_in_memory(reference, tmp_path, capsys):
         np.testing.assert_array_equal(np.asarray(loaded(*args)), np.asarray(mem(*args)))
     assert "casadi_f0" in (tmp_path / "e" / "model.c").read_text() or \
         "residual" in (tmp_path / "e" / "model.c").read_text()
+
+
+def test_symmetric_family_frees_one_stiffness_per_joint(reference):
+    sym = reference.replace(**{"design.spring": "symmetric", "design.k_plus": [100.0] * 4,
+                               "design.k_minus": [100.0] * 4})
+    space = DesignSpace.from_problem(sym, free=("design.k_plus",))
+    d = space.scaled([50.0, 60.0, 70.0, 80.0])
+    ov = space.overrides(d)
+    assert ov["design.k_minus"] == ov["design.k_plus"] == [50.0, 60.0, 70.0, 80.0]
+    assert sym.replace(**ov).joint_values("k_minus") == (50.0, 60.0, 70.0, 80.0)

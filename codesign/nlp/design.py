@@ -33,6 +33,7 @@ class DesignSpace:
     to_p_units: np.ndarray  # (nd,): deg → rad for θ_low, 1 otherwise
     p_fixed: np.ndarray
     uniform: tuple          # per free field: True when one value sets every joint
+    symmetric: bool = False  # symmetric spring: k_minus follows k_plus
 
     @property
     def size(self) -> int:
@@ -78,7 +79,7 @@ class DesignSpace:
                 p[g] = 0.0
         S = np.column_stack(cols) if cols else np.zeros((layout.size, 0))
         return DesignSpace(tuple(names), tuple(fields), np.array(lo, float), np.array(hi, float),
-                           S, np.array(conv, float), p, tuple(uniform))
+                           S, np.array(conv, float), p, tuple(uniform), spring == "symmetric")
 
     # --- maps --------------------------------------------------------------------------
     def value(self, d):
@@ -114,6 +115,8 @@ class DesignSpace:
                 out.setdefault(f, []).append(float(v))
             else:
                 out[f] = float(v)
+        if self.symmetric and "design.k_plus" in out:
+            out["design.k_minus"] = out["design.k_plus"]
         return out
 
     def as_dict(self, d) -> dict:

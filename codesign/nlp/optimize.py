@@ -328,12 +328,25 @@ def _joint_solver(eq: CycleEquations, problem: Problem, ipopt_opts: dict):
     G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N),
                           ca.DM(eq.phi[1:]).T, ca.DM(eq.rates).T)
     C = ca.vertcat(Y[0, 0], ca.vec(G), (Y[1:, N] - Y[1:, 0]))
-    Fv = ca.vertcat(Y[0, N], ca.sumsqr(T) / N)
     f, g = _objective_parts(problem, xs, ts)
+    lifted = _lifted(problem)
+    xparts = [ca.vec(Y), ca.vec(Vs), D]
     gexpr = [C]
-    if g is not None:
-        gexpr.append(g[0](Fv) - bound)
-    x = ca.vertcat(ca.vec(Y), ca.vec(Vs), D)
+    if lifted:
+        # ⟨T²⟩ ≤ budget as a dense row makes CasADi's forward-mode Jacobian colour every column
+        # (27 s per evaluation, measured); a running sum keeps every row sparse:
+        # S_k − S_{k−1} − T_k²/N = 0, S_0 = 0, and ts S_N ≤ bound.
+        Ssum = ca.MX.sym("S", N)
+        xparts.append(Ssum)
+        prev = ca.vertcat(0, Ssum[:-1])
+        gexpr.append(Ssum - prev - (T ** 2).T / N)
+        gexpr.append(ts * Ssum[-1] - bound)
+        Fv = ca.vertcat(Y[0, N], Ssum[-1])
+    else:
+        Fv = ca.vertcat(Y[0, N], ca.sumsqr(T) / N)
+        if g is not None:
+            gexpr.append(g[0](Fv) - bound)
+    x = ca.vertcat(*xparts)
     nlp = {"x": x, "p": Par, "f": f(Fv), "g": ca.vertcat(*gexpr)}
     opts = {"ipopt": {"tol": 1e-8, "max_iter": 300, "print_level": 0, "sb": "yes", "mu_init": 1e-6,
                       "warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
@@ -342,32 +355,54 @@ def _joint_solver(eq: CycleEquations, problem: Problem, ipopt_opts: dict):
                       **ipopt_opts},
             "print_time": False}
     S = ca.nlpsol("cycle_nlp", "ipopt", nlp, opts)
-    lbx = np.full(L.size + nd, -np.inf)
-    ubx = np.full(L.size + nd, np.inf)
+    nx = x.shape[0]
+    lbx = np.full(nx, -np.inf)
+    ubx = np.full(nx, np.inf)
     qmask = np.tile(np.r_[False, np.ones(ny - 1, bool)], N + 1)
     lbx[:L.nY][qmask], ubx[:L.nY][qmask] = -eq.q_bound, eq.q_bound
     vb = np.tile(eq.vs_bound, N)
     lbx[L.nY:L.size], ubx[L.nY:L.size] = -vb, vb
-    lbx[L.size:], ubx[L.size:] = 0.0, 1.0
-    n_g = eq.n_eq + (g is not None)
-    lbg = np.r_[np.zeros(eq.n_eq), [-np.inf] * (g is not None)]
-    ubg = np.zeros(n_g)
+    lbx[L.size:L.size + nd], ubx[L.size:L.size + nd] = 0.0, 1.0
+    n_eq_all = eq.n_eq + (N if lifted else 0)
+    lbg = np.r_[np.zeros(n_eq_all), [-np.inf] * (g is not None)]
+    ubg = np.zeros(n_eq_all + (g is not None))
     _JOINT_SOLVERS[key] = (S, lbx, ubx, lbg, ubg, g is not None)
     return _JOINT_SOLVERS[key]
 
 
-def _polish(eq, problem, w, d, lam_g0, lam_x0, F0, ipopt_opts):
-    """Simultaneous IPOPT from (w, d) with multipliers; returns w, d, stats, lam_g, lam_x."""
-    S, lbx, ubx, lbg, ubg, has_g = _joint_solver(eq, problem, ipopt_opts)
+def _lifted(problem: Problem) -> bool:
+    """Whether the joint NLP carries the running sum of T² (a ⟨T²⟩ budget constraint)."""
     cs = problem.codesign
+    return cs.objective == "max_displacement" and cs.torque_budget_N2cm2 is not None
+
+
+def _polish(eq, problem, w, d, lam_g0, lam_x0, F0, ipopt_opts, mu=None):
+    """Simultaneous IPOPT from (w, d) with multipliers (of the cycle rows, the constraint row
+    and the design bounds); returns w, d, stats, lam_g, lam_x (full, as IPOPT's)."""
+    S, lbx, ubx, lbg, ubg, has_g = _joint_solver(eq, problem, ipopt_opts)
     xs, ts = _scales(F0)
     bound = _bound(problem, F0) if has_g else 0.0
     par = np.r_[eq.space.p_fixed, xs, ts, bound]
-    sol = S(x0=np.concatenate([w, d]), p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
-            lam_g0=lam_g0, lam_x0=lam_x0)
+    x0 = np.concatenate([w, d])
+    n = eq.layout.size + eq.space.size
+    if _lifted(problem):
+        T = eq.residual(w, d)[1]
+        x0 = np.r_[x0, np.cumsum(T ** 2) / eq.N]
+    if lam_g0.size != lbg.size or lam_x0.size != lbx.size:   # from the adjoints: expand
+        mu_g = float(mu[0]) if mu is not None and len(mu) else 0.0
+        lg = np.zeros(lbg.size)
+        lg[:eq.n_eq] = lam_g0[:eq.n_eq]
+        if _lifted(problem):
+            lg[eq.n_eq:eq.n_eq + eq.N] = -mu_g * ts   # stationarity in the running sum
+        if has_g:
+            lg[-1] = mu_g
+        lx = np.zeros(lbx.size)
+        lx[:n] = lam_x0[:n]
+        lam_g0, lam_x0 = lg, lx
+    sol = S(x0=x0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, lam_g0=lam_g0, lam_x0=lam_x0)
     st = S.stats()
     xopt = np.asarray(sol["x"]).ravel()
-    return (xopt[:eq.layout.size], np.clip(xopt[eq.layout.size:], 0, 1), st,
+    return (xopt[:eq.layout.size], np.clip(xopt[eq.layout.size:n], 0, 1), st,
             np.asarray(sol["lam_g"]).ravel(), np.asarray(sol["lam_x"]).ravel())
 
 
@@ -488,7 +523,10 @@ def solve(problem: Problem, *, free=None, warm_start: dict | None = None,
         starts = [d_user]
         nd = space.size
         lx, lg = np.asarray(warm_start["lam_x"], float), np.asarray(warm_start["lam_g"], float)
-        red_warm = (lx[-nd:], lg[-1:] if has_g else None) if lx.size >= nd else None
+        # the saved constraint multiplier only if the saved solve had the same constraint row
+        lg_c = lg[-1:] if (has_g and lg.size > eq.n_eq) else np.zeros(1)
+        lxd = lx[eq.layout.size:eq.layout.size + nd]     # the design-bound multipliers
+        red_warm = (lxd, lg_c if has_g else None) if lxd.size == nd else None
         say("warm start: the saved design, cycle and multipliers start the feasible-path phase")
     else:
         d_user = space.start(problem)
@@ -548,7 +586,7 @@ def solve(problem: Problem, *, free=None, warm_start: dict | None = None,
 
     say("simultaneous IPOPT on the joint NLP (exact Hessian)")
     w_opt, d_opt, st, lam_g, lam_x = _polish(eq, problem, w_best, d_best, lam_g0, lam_x0, F0,
-                                             ipopt_opts)
+                                             ipopt_opts, mu=best["mu"] if has_g else None)
     status = st["return_status"]
     C, T = eq.residual(w_opt, d_opt)
     dx, T2 = eq.figures(w_opt, T)
@@ -571,6 +609,13 @@ def solve(problem: Problem, *, free=None, warm_start: dict | None = None,
         verification=ver, iterations=iters, wall_time_s=time.perf_counter() - t0,
         steps_per_cycle=N, history=history, starts=tuple(starts_out), w=w_opt, d=d_opt,
         lam_g=lam_g, lam_x=lam_x, space_names=space.names, F0=tuple(map(float, F0)))
+
+
+def warm_start_of(sol: CycleSolution) -> dict:
+    """The warm-start dictionary of a solution in memory (what load_solution reads from disk)."""
+    return {"w": sol.w, "d": sol.d, "lam_g": sol.lam_g, "lam_x": sol.lam_x,
+            "F0": np.asarray(sol.F0, float), "N": sol.steps_per_cycle,
+            "space_names": list(sol.space_names)}
 
 
 def _failure(problem, space, eq, status, message, t0) -> CycleSolution:

@@ -1,0 +1,68 @@
+"""Benchmark: 8-variable IPOPT co-design against the paper's evolutionary baseline.
+
+    python benchmarks/bench_baseline.py [--generations 200] [--seed 0]
+
+Both on the reference model, in one process: the IPOPT co-design (k+ and k− per joint, from the
+uniform design k+ = 700, k− = 100) and differential evolution with the paper's GA budget
+(population 80, 200 generations, fitness = third-cycle displacement from the straight start,
+parallel over all cores). Both designs are then re-evaluated by the same forward simulator:
+third-cycle displacement from the straight start (the GA's fitness) and the limit-cycle
+displacement per cycle (the NLP's objective). Prints wall times, model evaluations and ratios.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from codesign.baselines import evolutionary_baseline
+from codesign.nlp import DesignSpace, solve
+from codesign.problem import load_problem
+from codesign.simulate import limit_cycle, simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def reevaluate(problem, space, d):
+    pr = problem.replace(**space.overrides(d))
+    third = simulate(pr, cycles=3).cycle_displacement_cm[2]
+    lc = limit_cycle(pr, steps_per_cycle=problem.codesign.steps_per_cycle)
+    return third, lc.cycle_displacement_cm, lc.converged
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--generations", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    pr = load_problem(ROOT / "problems" / "reference.yaml", [
+        "design.k_plus=[700,700,700,700]", "design.k_minus=[100,100,100,100]",
+        "codesign.free=[design.k_plus, design.k_minus]"])
+    space = DesignSpace.from_problem(pr)
+    solve(pr.replace(**{"codesign.ipopt": {"max_iter": 1}}))      # compile/caches, not timed
+    t0 = time.perf_counter()
+    sol = solve(pr)
+    t_ipopt = time.perf_counter() - t0
+    print(f"IPOPT: {sol.status}, verified={sol.verified}, {sol.iterations['total']} iterations, "
+          f"{t_ipopt:.1f} s")
+    t0 = time.perf_counter()
+    de = evolutionary_baseline(pr, generations=args.generations, seed=args.seed,
+                               progress=lambda m: print("  DE", m, flush=True))
+    t_de = time.perf_counter() - t0
+    print(f"DE: {de.nfev} simulations of 3 cycles, population {de.population}, "
+          f"{de.generations} generations, {t_de:.1f} s")
+    ip3, iplc, ipconv = reevaluate(pr, space, sol.d)
+    de3, delc, deconv = reevaluate(pr, space, de.d)
+    print("re-evaluated by the forward simulator (N = 400):")
+    print(f"  {'':6} {'3rd-cycle Δx [cm]':>18} {'limit-cycle Δx [cm/cycle]':>26} {'wall [s]':>9}")
+    print(f"  {'IPOPT':6} {ip3:18.4f} {iplc:26.4f} {t_ipopt:9.1f}")
+    print(f"  {'DE':6} {de3:18.4f} {delc:26.4f} {t_de:9.1f}")
+    print(f"  IPOPT design: { {k: round(v, 2) for k, v in sol.design.items()} }")
+    print(f"  DE design:    { {k: round(v, 2) for k, v in de.design.items()} }")
+    print(f"IPOPT wall time / DE wall time: {t_ipopt / t_de:.4f} (target <= 0.01)")
+    print(f"IPOPT reaches DE's best: third-cycle {ip3 >= de3 - 1e-9}, limit-cycle "
+          f"{iplc >= delc - 1e-9}")
+
+
+if __name__ == "__main__":
+    main()

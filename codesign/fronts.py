@@ -1,0 +1,150 @@
+"""The paper's design families on one normalised figure (its Fig. 7, as Pareto fronts).
+
+Families (reference mechanism and medium):
+- joint-wise asymmetric: k+ and k− per passive joint free (8 variables);
+- uniform asymmetric: one k− for every joint, k+ = 700 N·cm/rad (1 variable);
+- symmetric: k+ = k− per joint (4 variables);
+- hard stop: θ_low (the same on every joint) swept by forward simulation, 0° to −90°.
+Every figure is the limit-cycle displacement per cycle and ⟨T²⟩ on the NLP's grid, divided by
+the same figures of the hard-stop design θ_low = −45° (MODEL.md's reference design).
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from .pareto import ParetoFront, pareto_front
+from .problem import Problem
+from .simulate import limit_cycle
+
+FAMILIES = ("joint-wise asymmetric", "uniform asymmetric", "symmetric")
+
+
+def family_problem(reference: Problem, family: str) -> Problem:
+    m = reference.mechanism.passive_joints
+    if family == "joint-wise asymmetric":
+        return reference.replace(**{"design.spring": "asymmetric",
+                                    "design.k_plus": [700.0] * m, "design.k_minus": [100.0] * m,
+                                    "codesign.free": ["design.k_plus", "design.k_minus"]})
+    if family == "uniform asymmetric":
+        return reference.replace(**{"design.spring": "asymmetric", "design.k_plus": 700.0,
+                                    "design.k_minus": 100.0, "codesign.free": ["design.k_minus"]})
+    if family == "symmetric":
+        return reference.replace(**{"design.spring": "symmetric", "design.k_plus": [100.0] * m,
+                                    "design.k_minus": [100.0] * m,
+                                    "codesign.free": ["design.k_plus"]})
+    raise ValueError(f"family: must be one of {', '.join(FAMILIES)}, got {family!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class HardStopPoint:
+    theta_low_deg: float
+    success: bool
+    converged: bool
+    cycle_displacement_cm: float
+    torque_cost_N2cm2: float
+    message: str
+
+
+def hard_stop_family(reference: Problem, thetas, N: int) -> list[HardStopPoint]:
+    out = []
+    for th in thetas:
+        pr = reference.replace(**{"design.spring": "hard_stop", "design.theta_low_deg": float(th)})
+        lc = limit_cycle(pr, steps_per_cycle=N, max_cycles=300, tol=1e-8)
+        out.append(HardStopPoint(float(th), lc.last.success, lc.converged,
+                                 lc.cycle_displacement_cm, lc.torque_cost_N2cm2, lc.message))
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Families:
+    reference_cm: float               # Δx per cycle of the hard stop at −45° [cm]
+    reference_N2cm2: float            # its ⟨T²⟩
+    fronts: dict                      # family → ParetoFront
+    hard_stop: list
+    wall_time_s: float
+
+
+def all_fronts(reference: Problem, points: int = 10, thetas=None, progress=None) -> Families:
+    say = progress or (lambda msg: None)
+    t0 = time.perf_counter()
+    N = reference.codesign.steps_per_cycle
+    thetas = np.linspace(0, -90, 19) if thetas is None else thetas
+    ref = hard_stop_family(reference, [-45.0], N)[0]
+    if not (ref.success and ref.converged):
+        raise RuntimeError(f"the hard-stop reference design did not reach a limit cycle: "
+                           f"{ref.message}")
+    say(f"reference (hard stop, θ_low = −45°): {ref.cycle_displacement_cm:.4f} cm/cycle, "
+        f"⟨T²⟩ {ref.torque_cost_N2cm2:.5g} N²·cm²")
+    fronts: dict[str, ParetoFront] = {}
+    for fam in FAMILIES:
+        say(f"front: {fam}")
+        fronts[fam] = pareto_front(family_problem(reference, fam), points,
+                                   progress=lambda m, f=fam: say(f"  [{f}] {m}"))
+    say(f"hard-stop family: {len(thetas)} θ_low values by simulation")
+    hs = hard_stop_family(reference, thetas, N)
+    return Families(ref.cycle_displacement_cm, ref.torque_cost_N2cm2, fronts, hs,
+                    time.perf_counter() - t0)
+
+
+def families_figure(fam: Families, title: str = ""):
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    rx, rt = fam.reference_cm, fam.reference_N2cm2
+    colors = {"joint-wise asymmetric": "C0", "uniform asymmetric": "C1", "symmetric": "C2"}
+    for name, front in fam.fronts.items():
+        dx, t2, ok, nd = front.arrays()
+        c = colors[name]
+        order = np.argsort(t2[nd])
+        ax.plot(t2[nd][order] / rt, dx[nd][order] / rx, "-o", color=c, ms=5,
+                label=f"{name} ({len(front.free)} field{'s' if len(front.free) > 1 else ''} free)")
+        dom = ok & ~nd
+        if dom.any():
+            ax.plot(t2[dom] / rt, dx[dom] / rx, "o", mfc="none", color=c, ms=5)
+        bad = ~ok & np.isfinite(dx) & np.isfinite(t2)
+        if bad.any():
+            ax.plot(t2[bad] / rt, dx[bad] / rx, "x", color="red", ms=8, mew=2)
+    hs = [p for p in fam.hard_stop if p.success and p.converged]
+    if hs:
+        sc = ax.scatter([p.torque_cost_N2cm2 / rt for p in hs],
+                        [p.cycle_displacement_cm / rx for p in hs],
+                        c=[p.theta_low_deg for p in hs], cmap="viridis", marker="s", s=28,
+                        label="hard stop, θ_low swept (simulation)", zorder=3)
+        fig.colorbar(sc, ax=ax, label="hard-stop θ_low [deg]")
+    bad_hs = [p for p in fam.hard_stop if not (p.success and p.converged)]
+    for p in bad_hs:
+        if np.isfinite(p.cycle_displacement_cm):
+            ax.plot(p.torque_cost_N2cm2 / rt, p.cycle_displacement_cm / rx, "x", color="red")
+    ax.plot([1], [1], "k*", ms=14, label="reference: hard stop θ_low = −45°", zorder=4)
+    ax.plot([], [], "x", color="red", mew=2, label="failed or not verified")
+    ax.set_xlabel("torque cost ⟨T²⟩ / ⟨T²⟩_ref  [–]")
+    ax.set_ylabel("displacement per cycle Δx / Δx_ref  [–]")
+    ax.set_title(title or f"Pareto fronts, normalised by the hard-stop design "
+                          f"(Δx_ref = {rx:.3f} cm, ⟨T²⟩_ref = {rt:.4g} N²·cm²)", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def pareto_figure(front: ParetoFront, title: str = ""):
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    dx, t2, ok, nd = front.arrays()
+    order = np.argsort(t2[nd])
+    ax.plot(t2[nd][order], dx[nd][order], "-o", color="C0", label="non-dominated, verified")
+    dom = ok & ~nd
+    if dom.any():
+        ax.plot(t2[dom], dx[dom], "o", mfc="none", color="C0", label="dominated, verified")
+    bad = ~ok
+    if bad.any():
+        ax.plot(t2[bad], dx[bad], "x", color="red", ms=8, mew=2, label="failed or not verified")
+    ax.set_xlabel("torque cost ⟨T²⟩ [N²·cm²]")
+    ax.set_ylabel("displacement per cycle Δx [cm]")
+    ax.set_title(title or f"{front.problem}: free {', '.join(front.free)}", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig

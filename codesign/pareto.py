@@ -1,0 +1,138 @@
+"""Pareto fronts of displacement per cycle (maximised) against torque cost ⟨T²⟩ (minimised).
+
+ε-constraint method: the two ends are the unconstrained solves (maximum Δx; minimum ⟨T²⟩), and
+between them ``points − 2`` budgets ε, evenly spaced in ⟨T²⟩, each solved as
+
+    max Δx  subject to  ⟨T²⟩ ≤ ε,
+
+from the highest budget down, each warm-started from its neighbour's solution (design, cycle and
+multipliers); a point whose warm solve fails is retried cold from the problem's own design.
+Every point is verified by re-simulation (see :mod:`codesign.nlp.optimize`). Failed or unverified
+points stay in the table, flagged; the non-dominated filter runs over the verified points only.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .nlp import solve, warm_start_of
+from .problem import Problem
+
+
+def non_dominated(dx, t2) -> np.ndarray:
+    """Mask of points not dominated in (max Δx, min ⟨T²⟩). A point is dominated when another has
+    Δx ≥ and ⟨T²⟩ ≤ with at least one strict; equal points do not dominate each other."""
+    dx, t2 = np.asarray(dx, float), np.asarray(t2, float)
+    n = len(dx)
+    keep = np.ones(n, bool)
+    order = np.lexsort((-dx, t2))              # by ⟨T²⟩ ascending, then Δx descending
+    best = -np.inf
+    best_t = None
+    for i in order:
+        if dx[i] > best:
+            best, best_t = dx[i], t2[i]
+        elif dx[i] == best and t2[i] == best_t:
+            pass                               # an exact duplicate of the current best
+        else:
+            keep[i] = False
+    return keep
+
+
+@dataclass(frozen=True)
+class ParetoPoint:
+    budget_N2cm2: float | None      # ε of the ε-constraint (None at the two ends)
+    kind: str                       # "max_displacement", "min_torque_cost" or "budget"
+    success: bool
+    status: str
+    verified: bool
+    warm: bool                      # solved warm (True) or cold
+    cycle_displacement_cm: float
+    torque_cost_N2cm2: float
+    design: dict
+    design_full: dict
+    iterations: int
+    wall_time_s: float
+    message: str
+    non_dominated: bool = False
+
+    def row(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+@dataclass(frozen=True)
+class ParetoFront:
+    problem: str
+    free: tuple
+    points: tuple
+    wall_time_s: float
+    iterations: int
+
+    def arrays(self):
+        dx = np.array([p.cycle_displacement_cm for p in self.points])
+        t2 = np.array([p.torque_cost_N2cm2 for p in self.points])
+        ok = np.array([p.success and p.verified for p in self.points])
+        nd = np.array([p.non_dominated for p in self.points])
+        return dx, t2, ok, nd
+
+
+def _point(sol, kind, budget, warm, t0) -> ParetoPoint:
+    return ParetoPoint(budget, kind, sol.success, sol.status, sol.verified, warm,
+                       sol.cycle_displacement_cm, sol.torque_cost_N2cm2, sol.design,
+                       sol.design_full, sol.iterations["total"], time.perf_counter() - t0,
+                       sol.message)
+
+
+def pareto_front(problem: Problem, points: int = 10, *, warm: bool = True,
+                 progress=None) -> ParetoFront:
+    """ε-constraint front of ``problem`` (its ``codesign.free`` variables) with ``points`` points."""
+    if points < 2:
+        raise ValueError("points: must be >= 2 (the two ends of the front)")
+    say = progress or (lambda msg: None)
+    t_all = time.perf_counter()
+    base = problem.replace(**{"codesign.torque_budget_N2cm2": None,
+                              "codesign.min_displacement_cm": None})
+    out: list[ParetoPoint] = []
+
+    t0 = time.perf_counter()
+    top = solve(base.replace(**{"codesign.objective": "max_displacement"}))
+    out.append(_point(top, "max_displacement", None, False, t0))
+    say(f"point 1/{points}: max Δx {top.cycle_displacement_cm:.4f} cm at ⟨T²⟩ "
+        f"{top.torque_cost_N2cm2:.5g} ({top.status}, verified={top.verified})")
+    t0 = time.perf_counter()
+    low = solve(base.replace(**{"codesign.objective": "min_torque_cost"}))
+    say(f"point {points}/{points}: min ⟨T²⟩ {low.torque_cost_N2cm2:.5g} at Δx "
+        f"{low.cycle_displacement_cm:.4f} cm ({low.status}, verified={low.verified})")
+    low_point = _point(low, "min_torque_cost", None, False, t0)
+
+    # the budgets span the two ends; an unverified low end still bounds the range (it is flagged)
+    if top.success and np.isfinite(low.torque_cost_N2cm2) and points > 2:
+        budgets = np.linspace(top.torque_cost_N2cm2, low.torque_cost_N2cm2, points)[1:-1]
+        prev = top
+        for i, b in enumerate(budgets):
+            pb = base.replace(**{"codesign.objective": "max_displacement",
+                                 "codesign.torque_budget_N2cm2": float(b)})
+            t0 = time.perf_counter()
+            used_warm = warm and prev is not None and prev.success
+            sol = solve(pb, warm_start=warm_start_of(prev)) if used_warm else solve(pb)
+            if used_warm and not sol.success:
+                say(f"  budget {b:.5g}: warm solve {sol.status}, verified={sol.verified}; "
+                    f"retrying cold")
+                sol, used_warm = solve(pb), False
+            out.append(_point(sol, "budget", float(b), used_warm, t0))
+            say(f"point {i + 2}/{points}: ⟨T²⟩ ≤ {b:.5g}: Δx {sol.cycle_displacement_cm:.4f} cm, "
+                f"⟨T²⟩ {sol.torque_cost_N2cm2:.5g} ({sol.status}, verified={sol.verified}, "
+                f"{'warm' if used_warm else 'cold'}, {sol.iterations['total']} it)")
+            prev = sol if sol.success else prev
+    out.append(low_point)
+    dx = np.array([p.cycle_displacement_cm for p in out])
+    t2 = np.array([p.torque_cost_N2cm2 for p in out])
+    good = np.array([p.success and p.verified for p in out])
+    mask = np.zeros(len(out), bool)
+    if good.any():
+        mask[np.flatnonzero(good)] = non_dominated(dx[good], t2[good])
+    import dataclasses
+    out = [dataclasses.replace(p, non_dominated=bool(m)) for p, m in zip(out, mask)]
+    return ParetoFront(problem.name, tuple(problem.codesign.free), tuple(out),
+                       time.perf_counter() - t_all, int(sum(p.iterations for p in out)))

@@ -1,0 +1,70 @@
+"""Pareto fronts: the non-dominated filter against brute force; a small front is monotone."""
+import numpy as np
+import pytest
+
+from codesign.pareto import non_dominated, pareto_front
+
+
+def brute(dx, t2):
+    n = len(dx)
+    keep = np.ones(n, bool)
+    for i in range(n):
+        for j in range(n):
+            if j != i and dx[j] >= dx[i] and t2[j] <= t2[i] and (dx[j] > dx[i] or t2[j] < t2[i]):
+                keep[i] = False
+    return keep
+
+
+@pytest.mark.parametrize("case", [
+    ([], []),
+    ([1.0], [5.0]),
+    ([1.0, 1.0], [5.0, 5.0]),                       # duplicates: neither dominates
+    ([1.0, 2.0, 3.0], [3.0, 2.0, 1.0]),             # all dominated by the last
+    ([3.0, 2.0, 1.0], [3.0, 2.0, 1.0]),             # a proper front
+    ([1.0, 1.0, 2.0], [2.0, 1.0, 1.0]),             # ties in one coordinate
+])
+def test_non_dominated_cases(case):
+    dx, t2 = map(np.array, case)
+    np.testing.assert_array_equal(non_dominated(dx, t2), brute(dx, t2))
+
+
+def test_non_dominated_random_against_brute_force():
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        n = int(rng.integers(0, 25))
+        dx = rng.integers(0, 6, n).astype(float)    # small integers: many ties and duplicates
+        t2 = rng.integers(0, 6, n).astype(float)
+        np.testing.assert_array_equal(non_dominated(dx, t2), brute(dx, t2))
+
+
+def test_small_front_is_monotone(reference):
+    pr = reference.replace(**{"codesign.free": ["design.k_minus"],
+                              "codesign.steps_per_cycle": 200})
+    front = pareto_front(pr, points=5)
+    dx, t2, ok, nd = front.arrays()
+    assert ok.sum() >= 3, [(p.status, p.verified, p.message) for p in front.points]
+    budgets = [p for p in front.points if p.success and p.verified]
+    order = np.argsort([p.torque_cost_N2cm2 for p in budgets])
+    d_sorted = np.array([budgets[i].cycle_displacement_cm for i in order])
+    # more torque budget never gives less displacement among verified points
+    assert np.all(np.diff(d_sorted) >= -1e-6 * np.abs(d_sorted).max())
+    for p in front.points:
+        if p.kind == "budget" and p.success:
+            assert p.torque_cost_N2cm2 <= p.budget_N2cm2 * (1 + 1e-6)
+
+
+def test_pareto_cli_marks_every_point(tmp_path, capsys):
+    import json
+
+    from codesign.cli import main
+
+    from .conftest import PROBLEMS
+    rc = main(["pareto", str(PROBLEMS / "reference.yaml"), "--points", "3", "--set",
+               "codesign.steps_per_cycle=200", "--json", "--out", str(tmp_path / "p")])
+    s = json.loads(capsys.readouterr().out)
+    assert len(s["points"]) == 3
+    for p in s["points"]:
+        assert {"design", "cycle_displacement_cm", "torque_cost_N2cm2", "status",
+                "verified"} <= set(p)
+    assert rc == (0 if all(p["success"] and p["verified"] for p in s["points"]) else 3)
+    assert (tmp_path / "p" / "pareto.png").exists() and (tmp_path / "p" / "pareto.csv").exists()
