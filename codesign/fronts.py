@@ -98,8 +98,9 @@ def families_figure(fam: Families, title: str = ""):
         dx, t2, ok, nd = front.arrays()
         c = colors[name]
         order = np.argsort(t2[nd])
+        nvar = max((len(p.design) for p in front.points), default=0)
         ax.plot(t2[nd][order] / rt, dx[nd][order] / rx, "-o", color=c, ms=5,
-                label=f"{name} ({len(front.free)} field{'s' if len(front.free) > 1 else ''} free)")
+                label=f"{name} ({nvar} variable{'s' if nvar != 1 else ''}), IPOPT")
         dom = ok & ~nd
         if dom.any():
             ax.plot(t2[dom] / rt, dx[dom] / rx, "o", mfc="none", color=c, ms=5)
@@ -110,7 +111,8 @@ def families_figure(fam: Families, title: str = ""):
     if hs:
         sc = ax.scatter([p.torque_cost_N2cm2 / rt for p in hs],
                         [p.cycle_displacement_cm / rx for p in hs],
-                        c=[p.theta_low_deg for p in hs], cmap="viridis", marker="s", s=28,
+                        c=[p.theta_low_deg for p in hs], cmap="viridis", marker="s", s=30,
+                        edgecolors="k", linewidths=0.4,
                         label="hard stop, θ_low swept (simulation)", zorder=3)
         fig.colorbar(sc, ax=ax, label="hard-stop θ_low [deg]")
     bad_hs = [p for p in fam.hard_stop if not (p.success and p.converged)]

@@ -264,7 +264,9 @@ class Codesign:
     torque_budget_N2cm2 : with max_displacement, the constraint ⟨T²⟩ ≤ budget;
     min_displacement_cm : with min_torque_cost, the constraint Δx ≥ this;
     steps_per_cycle : the NLP's time grid (even); multistart : extra seeded starting designs;
-    seed : their seed; verify_rel_tol : re-simulation agreement needed for `verified`;
+    seed : their seed; verify_rel_tol : re-simulation agreement needed for `verified`, relative to
+        max(|Δx|, verify_floor_cm) for the displacement (a relative test of a displacement that is
+        zero to round-off, e.g. of symmetric springs, is meaningless without a floor);
     ipopt : extra IPOPT options (name → value), passed through.
     """
     free: tuple = ()
@@ -276,6 +278,7 @@ class Codesign:
     multistart: int = 0
     seed: int = 0
     verify_rel_tol: float = 0.01
+    verify_floor_cm: float = 0.01
     ipopt: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
@@ -323,6 +326,7 @@ class Codesign:
         _integer("codesign.multistart", self.multistart, lo=0, hi=1000)
         _integer("codesign.seed", self.seed, lo=0)
         _number("codesign.verify_rel_tol", self.verify_rel_tol, lo=0, hi=1, lo_open=True)
+        _number("codesign.verify_floor_cm", self.verify_floor_cm, lo=0, hi=1, unit="cm")
         if not isinstance(self.ipopt, Mapping) or not all(isinstance(k, str) for k in self.ipopt):
             raise ProblemError(f"codesign.ipopt: must be a mapping of IPOPT option names to "
                                f"values, got {_fmt(self.ipopt)}")

@@ -406,12 +406,14 @@ def _polish(eq, problem, w, d, lam_g0, lam_x0, F0, ipopt_opts, mu=None):
             np.asarray(sol["lam_g"]).ravel(), np.asarray(sol["lam_x"]).ravel())
 
 
-def _rel(a, b):
-    return abs(a - b) / max(abs(b), 1e-12)
+def _rel(a, b, floor=1e-12):
+    return abs(a - b) / max(abs(b), floor)
 
 
 def verify(problem: Problem, eq: CycleEquations, w, d, dx, T2, rel_tol: float) -> Verification:
-    """Re-simulate design d (a) from the NLP's q_0 for one cycle, (b) from the straight start."""
+    """Re-simulate design d (a) from the NLP's q_0 for one cycle, (b) from the straight start.
+    Relative differences; the displacement's is relative to max(|Δx|, codesign.verify_floor_cm)."""
+    fl = problem.codesign.verify_floor_cm
     p = eq.space.p_of(d)
     q0 = eq.layout.Y(w)[0]
     one = simulate(problem, steps_per_cycle=eq.N, cycles=1, y0=np.r_[0.0, q0[1:]], p=p)
@@ -419,7 +421,7 @@ def verify(problem: Problem, eq: CycleEquations, w, d, dx, T2, rel_tol: float) -
     if one.success:
         a.update(cycle_displacement_cm=one.cycle_displacement_cm[0],
                  torque_cost_N2cm2=one.torque_cost_N2cm2,
-                 rel_diff_displacement=_rel(one.cycle_displacement_cm[0], dx),
+                 rel_diff_displacement=_rel(one.cycle_displacement_cm[0], dx, fl),
                  rel_diff_torque_cost=_rel(one.torque_cost_N2cm2, T2))
     lc = limit_cycle(problem, steps_per_cycle=eq.N, p=p, max_cycles=300, tol=1e-7)
     b = {"success": lc.last.success, "converged": lc.converged, "cycles": lc.cycles,
@@ -427,7 +429,7 @@ def verify(problem: Problem, eq: CycleEquations, w, d, dx, T2, rel_tol: float) -
     if lc.last.success:
         b.update(cycle_displacement_cm=lc.cycle_displacement_cm,
                  torque_cost_N2cm2=lc.torque_cost_N2cm2,
-                 rel_diff_displacement=_rel(lc.cycle_displacement_cm, dx),
+                 rel_diff_displacement=_rel(lc.cycle_displacement_cm, dx, fl),
                  rel_diff_torque_cost=_rel(lc.torque_cost_N2cm2, T2))
     ok_a = one.success and a["rel_diff_displacement"] <= rel_tol and \
         a["rel_diff_torque_cost"] <= rel_tol
