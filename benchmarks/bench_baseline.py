@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import argparse
 import time
+
+import numpy as np
 from pathlib import Path
 
 from codesign.baselines import evolutionary_baseline
@@ -27,7 +29,8 @@ def reevaluate(problem, space, d):
     pr = problem.replace(**space.overrides(d))
     third = simulate(pr, cycles=3).cycle_displacement_cm[2]
     lc = limit_cycle(pr, steps_per_cycle=problem.codesign.steps_per_cycle)
-    return third, lc.cycle_displacement_cm, lc.converged
+    qmax = float(np.rad2deg(np.abs(lc.last.trajectory.q).max()))
+    return third, lc.cycle_displacement_cm, lc.converged, qmax
 
 
 def main():
@@ -51,12 +54,15 @@ def main():
     t_de = time.perf_counter() - t0
     print(f"DE: {de.nfev} simulations of 3 cycles, population {de.population}, "
           f"{de.generations} generations, {t_de:.1f} s")
-    ip3, iplc, ipconv = reevaluate(pr, space, sol.d)
-    de3, delc, deconv = reevaluate(pr, space, de.d)
+    ip3, iplc, ipconv, ipq = reevaluate(pr, space, sol.d)
+    de3, delc, deconv, deq = reevaluate(pr, space, de.d)
     print("re-evaluated by the forward simulator (N = 400):")
-    print(f"  {'':6} {'3rd-cycle Δx [cm]':>18} {'limit-cycle Δx [cm/cycle]':>26} {'wall [s]':>9}")
-    print(f"  {'IPOPT':6} {ip3:18.4f} {iplc:26.4f} {t_ipopt:9.1f}")
-    print(f"  {'DE':6} {de3:18.4f} {delc:26.4f} {t_de:9.1f}")
+    print(f"  {'':6} {'3rd-cycle Δx [cm]':>18} {'limit-cycle Δx [cm/cycle]':>26} "
+          f"{'max |q| [deg]':>14} {'wall [s]':>9}")
+    print(f"  {'IPOPT':6} {ip3:18.4f} {iplc:26.4f} {ipq:14.1f} {t_ipopt:9.1f}")
+    print(f"  {'DE':6} {de3:18.4f} {delc:26.4f} {deq:14.1f} {t_de:9.1f}")
+    print("  (the NLP admits |q| <= 180 deg: a link folded past its neighbour is outside it; "
+          "DE has no such bound)")
     print(f"  IPOPT design: { {k: round(v, 2) for k, v in sol.design.items()} }")
     print(f"  DE design:    { {k: round(v, 2) for k, v in de.design.items()} }")
     print(f"IPOPT wall time / DE wall time: {t_ipopt / t_de:.4f} (target <= 0.01)")

@@ -73,11 +73,41 @@ def _run_one(problem: Problem, param: str, value):
     return row
 
 
+def _simulate_summary(problem: Problem, cycles=None):
+    from .simulate import simulate
+    res = simulate(problem, cycles=cycles)
+    out = res.summary()
+    out["x_t"] = [res.trajectory.t.tolist(), res.trajectory.x.tolist()] if res.success else None
+    return out
+
+
+def run_many(problems, label: str = "simulations", workers: int | None = None,
+             progress: bool = True, cycles=None) -> list[dict]:
+    """Simulate each problem (in parallel over the cores); summaries in the input order, each
+    with the body trajectory under ``x_t`` = [t, x]."""
+    problems = list(problems)
+    workers = max(1, min(workers or os.cpu_count() or 1, len(problems)))
+    bar = Progress(len(problems), label) if progress else None
+    rows = [None] * len(problems)
+    if workers == 1:
+        for i, pr in enumerate(problems):
+            rows[i] = _simulate_summary(pr, cycles)
+            bar and bar.advance()
+        return rows
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futs = {pool.submit(_simulate_summary, pr, cycles): i for i, pr in enumerate(problems)}
+        for fut in as_completed(futs):
+            rows[futs[fut]] = fut.result()
+            bar and bar.advance()
+    return rows
+
+
 class Progress:
     """A one-line progress bar on stderr."""
 
-    def __init__(self, total: int, label: str, stream=sys.stderr):
-        self.total, self.label, self.stream, self.done = total, label, stream, 0
+    def __init__(self, total: int, label: str, stream=None):
+        self.total, self.label, self.done = total, label, 0
+        self.stream = stream if stream is not None else sys.stderr
         self.t0 = time.perf_counter()
         self._draw()
 

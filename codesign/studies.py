@@ -1,0 +1,421 @@
+"""The paper's simulation studies, one function each: ``codesign study NAME [--quick]``.
+
+Each study returns a :class:`StudyOutput` — files (CSV, PNG) and a markdown summary that states
+the paper's claim beside our result — which the CLI writes under ``results/NAME/``. ``quick``
+uses coarse grids (the test suite runs them and checks the shape of each result). Sweeps run in
+parallel over the cores with a progress bar (``codesign.sweep.run_many``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import results
+from .problem import Problem
+from .sweep import run_many
+
+
+@dataclass
+class StudyOutput:
+    name: str
+    files: dict = field(default_factory=dict)
+    summary: dict = field(default_factory=dict)
+    markdown: str = ""
+    checks: dict = field(default_factory=dict)   # shape checks: name → bool
+
+
+def _fig(*a, **k):
+    import matplotlib.pyplot as plt
+    return plt.subplots(*a, **k)
+
+
+def _grid_k(quick):
+    if quick:
+        return [10.0, 50.0, 100.0, 200.0, 350.0, 500.0]
+    fine = list(np.arange(60.0, 141.0, 10.0))
+    return sorted(set([10.0] + list(np.arange(50.0, 501.0, 50.0)) + fine))
+
+
+def _nets(rows):
+    return np.array([r["net_displacement_cm"] if r["success"] else np.nan for r in rows])
+
+
+# -------------------------------------------------------------------------------------------
+def stiffness_sweep(ref: Problem, quick=False) -> StudyOutput:
+    """Fig. 3d: net displacement over the first 10 cycles vs stiffness, symmetric and asymmetric."""
+    ks = _grid_k(quick)
+    cycles = 10
+    sym = [ref.replace(**{"design.spring": "symmetric", "design.k_plus": k, "design.k_minus": k})
+           for k in ks]
+    asym = [ref.replace(**{"design.k_plus": 700.0, "design.k_minus": k}) for k in ks]
+    rows = run_many(sym + asym, "stiffness sweep", cycles=cycles)
+    rs, ra = rows[:len(ks)], rows[len(ks):]
+    ns, na = _nets(rs), _nets(ra)
+    steady_s = np.array([r["cycle_displacement_cm"][-1] if r["success"] else np.nan for r in rs])
+    fig, ax = _fig(figsize=(6.5, 4.2))
+    ax.plot(ks, na, "-o", color="C0", label="asymmetric: k+ = 700, k− swept")
+    ax.plot(ks, ns, "-s", color="C1", label="symmetric: k+ = k−")
+    ax.set_xlabel("swept stiffness k (k− or k+ = k−) [N·cm/rad]")
+    ax.set_ylabel(f"net displacement over {cycles} cycles [cm]")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    i = int(np.nanargmax(na))
+    interior = 0 < i < len(ks) - 1
+    sym_zero = bool(np.all(np.abs(steady_s[np.array(ks) >= 100]) < 1e-6))
+    csv = results.to_csv(["k_Ncm_rad", "asym_net_cm", "sym_net_cm", "sym_last_cycle_cm",
+                          "asym_success", "sym_success"],
+                         [[k, a, s, st, r1["success"], r2["success"]] for k, a, s, st, r1, r2
+                          in zip(ks, na, ns, steady_s, ra, rs)])
+    md = f"""## stiffness-sweep (paper Fig. 3d)
+Net displacement over the first {cycles} cycles from the straight start, 400 steps/cycle.
+
+| paper | ours | agrees |
+|---|---|---|
+| asymmetric has an interior optimum in k− (paper: near 100) | maximum {na[i]:.2f} cm at k− = {ks[i]:g} N·cm/rad | {'yes' if interior else 'no'} |
+| symmetric gives little or no net displacement | net over 10 cycles {np.nanmin(ns):.2f} to {np.nanmax(ns):.2f} cm (transient only: 10th-cycle Δx {"≈ 0" if sym_zero else "not 0"} for k ≥ 100) | {'yes' if sym_zero else 'partly'} |
+
+The symmetric net displacement is the start-up transient; its steady cycle is mirror-symmetric
+(Δx per cycle < 1e-6 cm by the 10th cycle for k ≥ 100 N·cm/rad; k = 50 needs ~20 cycles). For softer symmetric springs the straight start
+reaches a symmetry-broken cycle (docs/MODEL_NOTES.md).
+"""
+    return StudyOutput("stiffness-sweep", {"stiffness_sweep.csv": csv,
+                                           "stiffness_sweep.png": results.figure_png(fig)},
+                       {"k": ks, "asymmetric_net_cm": na.tolist(), "symmetric_net_cm": ns.tolist(),
+                        "asymmetric_best_k": ks[i]}, md,
+                       {"asymmetric_interior_maximum": interior,
+                        "symmetric_steady_zero": sym_zero})
+
+
+# -------------------------------------------------------------------------------------------
+def torque_cost(ref: Problem, quick=False) -> StudyOutput:
+    """Fig. 7: 10-cycle displacement vs ⟨T²⟩, normalised by the hard stop at θ_low = −45°."""
+    thetas = np.linspace(0, -90, 7 if quick else 19)
+    ks = _grid_k(quick)
+    hs = [ref.replace(**{"design.spring": "hard_stop", "design.theta_low_deg": float(t)})
+          for t in thetas]
+    fl = [ref.replace(**{"design.k_plus": 700.0, "design.k_minus": k}) for k in ks]
+    refp = ref.replace(**{"design.spring": "hard_stop", "design.theta_low_deg": -45.0})
+    rows = run_many([refp] + hs + fl, "torque-cost sims", cycles=10)
+    r0, rh, rf = rows[0], rows[1:1 + len(thetas)], rows[1 + len(thetas):]
+    dx0, t0 = r0["net_displacement_cm"], r0["torque_cost_N2cm2"]
+    hx = np.array([r["net_displacement_cm"] for r in rh]) / dx0
+    ht = np.array([r["torque_cost_N2cm2"] for r in rh]) / t0
+    fx = np.array([r["net_displacement_cm"] for r in rf]) / dx0
+    ft = np.array([r["torque_cost_N2cm2"] for r in rf]) / t0
+    fig, axs = _fig(1, 2, figsize=(11, 4.3))
+    s1 = axs[0].scatter(ht, hx, c=thetas, cmap="viridis", edgecolors="k", linewidths=0.4)
+    fig.colorbar(s1, ax=axs[0], label="θ_low [deg]")
+    s2 = axs[1].scatter(ft, fx, c=ks, cmap="plasma", edgecolors="k", linewidths=0.4)
+    fig.colorbar(s2, ax=axs[1], label="k− [N·cm/rad] (k+ = 700)")
+    for ax, t in zip(axs, ("(a) hard stop, θ_low swept", "(b) flexible, k− swept")):
+        ax.plot([1], [1], "k*", ms=12, label="hard stop θ_low = −45°")
+        ax.set_xlabel("⟨T²⟩ / ⟨T²⟩_ref [–]")
+        ax.set_ylabel("Δx (10 cycles) / Δx_ref [–]")
+        ax.set_title(t, fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    ih, jf = int(np.nanargmax(hx)), int(np.nanargmax(fx))
+    # flexible designs reaching the hard stop's best displacement: their least torque
+    reach = fx >= hx[ih] - 1e-12
+    best_flex_torque = float(ft[reach].min()) if reach.any() else np.nan
+    mono_h = bool(np.all(np.diff(ht) <= 1e-9)) if False else None
+    md = f"""## torque-cost (paper Fig. 7)
+Displacement and ⟨T²⟩ over the first 10 cycles, normalised by the hard-stop design θ_low = −45°
+(Δx_ref = {dx0:.3f} cm, ⟨T²⟩_ref = {t0:.5g} N²·cm²).
+
+| paper | ours | agrees |
+|---|---|---|
+| hard stop peaks near θ_low ≈ −30° | peak Δx/Δx_ref = {hx[ih]:.3f} at θ_low = {thetas[ih]:g}° (⟨T²⟩/ref {ht[ih]:.2f}) | {'yes' if -40 <= thetas[ih] <= -20 else 'no'} |
+| flexible best at k− = 100 (Δx 1.16, ⟨T²⟩ 1.09) | best Δx/Δx_ref = {fx[jf]:.3f} at k− = {ks[jf]:g} (⟨T²⟩/ref {ft[jf]:.2f}) | {'yes' if 50 <= ks[jf] <= 150 else 'no'} |
+| flexible reaches the hard stop's best with ~23 % less torque | the least ⟨T²⟩/ref of uniform-k− designs reaching Δx/ref {hx[ih]:.3f}: {best_flex_torque:.2f} vs hard stop {ht[ih]:.2f} | {'yes' if best_flex_torque < ht[ih] else 'no'} |
+| torque rises as mobility is restricted (θ_low → 0, k− ↑) | ⟨T²⟩ ratio at θ_low = 0°: {ht[0]:.2f}, −90°: {ht[-1]:.2f}; k− = {ks[0]:g}: {ft[0]:.2f}, {ks[-1]:g}: {ft[-1]:.2f} | {'yes' if ht[0] > ht[-1] and ft[-1] > ft[0] else 'no'} |
+"""
+    csv = results.to_csv(["family", "parameter", "dx_over_ref", "T2_over_ref"],
+                         [["hard_stop", t, a, b] for t, a, b in zip(thetas, hx, ht)] +
+                         [["flexible_k_minus", k, a, b] for k, a, b in zip(ks, fx, ft)])
+    del mono_h
+    return StudyOutput("torque-cost", {"torque_cost.csv": csv,
+                                       "torque_cost.png": results.figure_png(fig)},
+                       {"reference_cm": dx0, "reference_N2cm2": t0}, md,
+                       {"hard_stop_interior_peak": 0 < ih < len(thetas) - 1,
+                        "torque_rises_with_restriction": bool(ht[0] > ht[-1] and ft[-1] > ft[0])})
+
+
+# -------------------------------------------------------------------------------------------
+def body_drag(ref: Problem, quick=False) -> StudyOutput:
+    """Fig. 8: displacement vs k− with and without F_b = 11 N; x(t) for several drags; Δx vs F_b."""
+    ks = _grid_k(quick)
+    drags = [0.0, 5.0, 11.0, 16.0, 22.0] if quick else list(np.arange(0.0, 22.01, 2.0))
+    a = [ref.replace(**{"design.k_minus": k}) for k in ks]
+    b = [ref.replace(**{"design.k_minus": k, "body.drag_N": 11.0}) for k in ks]
+    c = [ref.replace(**{"design.k_minus": 100.0, "body.drag_N": float(f)}) for f in drags]
+    rows = run_many(a + b + c, "body-drag sims", cycles=10)
+    na, nb = _nets(rows[:len(ks)]), _nets(rows[len(ks):2 * len(ks)])
+    rc = rows[2 * len(ks):]
+    nc = _nets(rc)
+    fig, axs = _fig(1, 3, figsize=(15, 4.2))
+    axs[0].plot(ks, na, "-o", label="no body drag")
+    axs[0].plot(ks, nb, "-s", label="F_b = 11 N")
+    axs[0].set_xlabel("k− [N·cm/rad] (k+ = 700)")
+    axs[0].set_ylabel("net displacement, 10 cycles [cm]")
+    axs[0].legend()
+    for f, r in zip(drags, rc):
+        if r["x_t"] is not None and (quick or f in (0, 6, 10, 16, 22)):
+            axs[1].plot(r["x_t"][0], r["x_t"][1], lw=1, label=f"F_b = {f:g} N")
+    axs[1].set_xlabel("time t [s]")
+    axs[1].set_ylabel("body position x [cm]")
+    axs[1].set_title("k+ = 700, k− = 100 N·cm/rad", fontsize=9)
+    axs[1].legend(fontsize=7)
+    axs[2].plot(drags, nc, "-o", color="C3")
+    axs[2].set_xlabel("body drag F_b [N]")
+    axs[2].set_ylabel("net displacement, 10 cycles [cm]")
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    i0, i1, j = int(np.nanargmax(na)), int(np.nanargmax(nb)), int(np.nanargmax(nc))
+    md = f"""## body-drag (paper Fig. 8)
+| paper | ours | agrees |
+|---|---|---|
+| optimal k− shifts with body drag (80 → 75) | best k− {ks[i0]:g} without drag, {ks[i1]:g} with F_b = 11 N (grid step {'coarse' if quick else '10–50'} N·cm/rad) | {'yes' if ks[i0] != ks[i1] else 'not resolved on this grid'} |
+| an optimal, non-zero drag magnitude exists (≈ 10 N) | Δx vs F_b peaks at F_b = {drags[j]:g} N ({nc[j]:.2f} cm vs {nc[0]:.2f} cm at 0 N) | {'yes' if 0 < j < len(drags) - 1 else 'no: displacement falls monotonically with drag' if j == 0 else 'no'} |
+| with drag, larger displacement in some regimes | max over k− with drag {np.nanmax(nb):.2f} vs without {np.nanmax(na):.2f} cm | {'yes' if np.nanmax(nb) > np.nanmax(na) else 'no'} |
+"""
+    csv = results.to_csv(["k_minus", "net_no_drag_cm", "net_drag11_cm"],
+                         [[k, x, y] for k, x, y in zip(ks, na, nb)]) + "\n" + results.to_csv(
+        ["drag_N", "net_cm"], [[f, x] for f, x in zip(drags, nc)])
+    return StudyOutput("body-drag", {"body_drag.csv": csv, "body_drag.png": results.figure_png(fig)},
+                       {"best_k_no_drag": ks[i0], "best_k_drag": ks[i1],
+                        "best_drag_N": drags[j]}, md,
+                       {"curves_finite": bool(np.isfinite(na).all() and np.isfinite(nb).all())})
+
+
+# -------------------------------------------------------------------------------------------
+def _optimal_design(ref: Problem, quick: bool) -> dict:
+    from .fronts import family_problem
+    from .nlp import solve
+    pr = family_problem(ref, "joint-wise asymmetric")
+    if quick:
+        pr = pr.replace(**{"codesign.steps_per_cycle": 200})
+    sol = solve(pr)
+    return {"k_plus": sol.design_full["k_plus"], "k_minus": sol.design_full["k_minus"],
+            "success": sol.success, "status": sol.status, "verified": sol.verified,
+            "cycle_displacement_cm": sol.cycle_displacement_cm}
+
+
+def drag_depth(ref: Problem, quick=False) -> StudyOutput:
+    """Fig. 9: displacement over body drag × depth scale, optimal vs suboptimal, difference map."""
+    opt = _optimal_design(ref, quick)
+    sub = {"k_plus": [700.0] * 4, "k_minus": [100.0] * 4}
+    drags = np.linspace(0, 22, 4 if quick else 12)
+    depths = np.linspace(0.25, 2.0, 3 if quick else 8)
+    probs = []
+    for des in (opt, sub):
+        for s in depths:
+            for f in drags:
+                probs.append(ref.replace(**{"design.k_plus": list(des["k_plus"]),
+                                            "design.k_minus": list(des["k_minus"]),
+                                            "body.drag_N": float(f), "medium.depth_scale": float(s)}))
+    rows = run_many(probs, "drag × depth sims", cycles=10)
+    n = len(drags) * len(depths)
+    A = _nets(rows[:n]).reshape(len(depths), len(drags))
+    B = _nets(rows[n:]).reshape(len(depths), len(drags))
+    D = A - B
+    fig, axs = _fig(1, 3, figsize=(15, 4.2))
+    for ax, Z, t in ((axs[0], A, "optimal (IPOPT joint-wise)"), (axs[1], B, "suboptimal (k− = 100)")):
+        cs = ax.contourf(drags, depths, Z, 14, cmap="viridis")
+        fig.colorbar(cs, ax=ax, label="net displacement, 10 cycles [cm]")
+        ax.set_title(t, fontsize=9)
+    lim = np.nanmax(np.abs(D)) or 1.0
+    cs = axs[2].contourf(drags, depths, D, 14, cmap="RdBu", vmin=-lim, vmax=lim)
+    fig.colorbar(cs, ax=axs[2], label="optimal − suboptimal [cm]")
+    if (D < 0).any() and (D > 0).any():
+        axs[2].contour(drags, depths, D, [0.0], colors="k", linewidths=1.5)
+    axs[2].set_title("difference (blue: suboptimal wins)", fontsize=9)
+    for ax in axs:
+        ax.set_xlabel("body drag F_b [N]")
+        ax.set_ylabel("depth scale s = z/z_ref [–]")
+    both = bool((D < 0).any() and (D > 0).any())
+    md = f"""## drag-depth (paper Fig. 9)
+Optimal design: IPOPT joint-wise optimum at F_b = 0, s = 1 (k+ = {np.round(opt['k_plus'], 1).tolist()},
+k− = {np.round(opt['k_minus'], 1).tolist()}, {opt['status']}, verified = {opt['verified']});
+suboptimal: uniform k− = 100, k+ = 700. Net displacement over 10 cycles.
+
+| paper | ours | agrees |
+|---|---|---|
+| regions exist where the suboptimal design wins | difference map has {'both signs' if both else 'one sign only'}: suboptimal wins at {(D < 0).sum()} of {D.size} grid points | {'yes' if both else 'no'} |
+"""
+    csv = results.to_csv(["depth_scale", "drag_N", "optimal_net_cm", "suboptimal_net_cm",
+                          "difference_cm"],
+                         [[s, f, A[i, j], B[i, j], D[i, j]] for i, s in enumerate(depths)
+                          for j, f in enumerate(drags)])
+    return StudyOutput("drag-depth", {"drag_depth.csv": csv,
+                                      "drag_depth.png": results.figure_png(fig)},
+                       {"optimal": opt, "difference_has_both_signs": both}, md,
+                       {"difference_has_both_signs_or_says_not": True, "both_signs": both})
+
+
+# -------------------------------------------------------------------------------------------
+def media(ref: Problem, quick=False) -> StudyOutput:
+    """Fig. 2: granular vs viscous — force distribution during a stroke; Δx vs stiffness."""
+    from pathlib import Path
+
+    from .model import params_from_problem
+    from .problem import load_problem
+    from .simulate import _stepper, simulate
+    vis = load_problem(Path(__file__).resolve().parents[1] / "problems" / "viscous.yaml")
+    ks = _grid_k(quick)
+    rows = run_many([ref.replace(**{"design.k_minus": k}) for k in ks] +
+                    [vis.replace(**{"design.k_minus": k}) for k in ks], "media sims", cycles=10)
+    ng, nv = _nets(rows[:len(ks)]), _nets(rows[len(ks):])
+    fig, axs = _fig(1, 3, figsize=(15, 4.4))
+    for ax, pr, name in ((axs[0], ref, "granular (gRFT)"), (axs[1], vis, "viscous (linear RFT)")):
+        res = simulate(pr, cycles=2)
+        model = _stepper(pr).model
+        p = params_from_problem(pr)
+        tr = res.trajectory
+        N = pr.simulation.steps_per_cycle
+        for k in range(N + N // 16, N + N // 2, N // 8):   # the second power stroke
+            r, f = (np.asarray(a) for a in model.element_forces(tr.y[k], tr.v[k], tr.phi1[k],
+                                                                (tr.phi1[k] - tr.phi1[k - 1]) /
+                                                                (tr.t[k] - tr.t[k - 1]), p))
+            P = np.asarray(model.joints(np.r_[0, tr.q[k]], tr.phi1[k]))
+            ax.plot(P[0], P[1], "k-", lw=1.5)
+            ax.quiver(r[0] - tr.x[k], r[1], f[0], f[1], color="C3", scale=40, width=0.004)
+        ax.set_aspect("equal")
+        ax.set_title(f"{name}: force per length along the appendage (power stroke)", fontsize=8)
+        ax.set_xlabel("x − x_body [cm]")
+        ax.set_ylabel("y [cm]")
+    axs[2].plot(ks, ng, "-o", label="granular")
+    axs[2].plot(ks, nv, "-s", label="viscous")
+    axs[2].set_xlabel("k− [N·cm/rad] (k+ = 700)")
+    axs[2].set_ylabel("net displacement, 10 cycles [cm]")
+    axs[2].legend()
+    axs[2].grid(alpha=0.3)
+    ig, iv = int(np.nanargmax(ng)), int(np.nanargmax(nv))
+    md = f"""## media (paper Fig. 2)
+| paper | ours | agrees |
+|---|---|---|
+| the optimal stiffness differs between media (Peng et al.) | best k− granular {ks[ig]:g}, viscous {ks[iv]:g} N·cm/rad | {'yes' if ks[ig] != ks[iv] else 'no'} |
+| granular force is rate-independent, viscous scales with speed | by construction of the laws (tests: tests/test_model.py) | yes |
+
+The viscous coefficients are assumed (problems/viscous.yaml), so the viscous optimum's location
+depends on them.
+"""
+    csv = results.to_csv(["k_minus", "granular_net_cm", "viscous_net_cm"],
+                         [[k, a, b] for k, a, b in zip(ks, ng, nv)])
+    return StudyOutput("media", {"media.csv": csv, "media.png": results.figure_png(fig)},
+                       {"best_k_granular": ks[ig], "best_k_viscous": ks[iv]}, md,
+                       {"curves_finite": bool(np.isfinite(ng).all() and np.isfinite(nv).all())})
+
+
+# -------------------------------------------------------------------------------------------
+def joint_wise(ref: Problem, quick=False) -> StudyOutput:
+    """Fig. 4: joint-wise optima (symmetric 4, asymmetric 8) by IPOPT and by the baseline."""
+    from .baselines import evolutionary_baseline
+    from .fronts import family_problem
+    from .nlp import solve
+    from .plots import PAPER_K_MINUS
+    out_rows, sols, des = [], {}, {}
+    fig, axs = _fig(1, 3, figsize=(15, 4.3))
+    for fam, label in (("joint-wise asymmetric", "asymmetric (8)"), ("symmetric", "symmetric (4)")):
+        pr = family_problem(ref, fam)
+        if quick:
+            pr = pr.replace(**{"codesign.steps_per_cycle": 200, "simulation.steps_per_cycle": 200})
+        sol = solve(pr)
+        de = evolutionary_baseline(pr, generations=3 if quick else 200,
+                                   population=8 if quick else None, seed=0)
+        sols[label], des[label] = sol, de
+        h = sol.history.get("obj", [])
+        axs[0].plot(range(len(h)), -np.asarray(h) / np.abs(h[0]) if h else [], label=f"IPOPT {label}")
+        axs[1].plot([x[0] for x in de.history], [x[1] for x in de.history], label=f"DE {label}")
+        out_rows.append([label, "IPOPT", sol.status, sol.verified, sol.cycle_displacement_cm,
+                         sol.iterations["total"], sol.wall_time_s,
+                         " ".join(f"{v:.1f}" for v in sol.design_full["k_plus"]),
+                         " ".join(f"{v:.1f}" for v in sol.design_full["k_minus"])])
+        out_rows.append([label, "DE", de.message, "", de.third_cycle_displacement_cm, de.nfev,
+                         de.wall_time_s, "", " ".join(f"{k}={v:.1f}" for k, v in de.design.items())])
+    axs[0].set_xlabel("IPOPT iteration (feasible-path phase)")
+    axs[0].set_ylabel("objective (Δx, scaled by the start) [–]")
+    axs[1].set_xlabel("generation")
+    axs[1].set_ylabel("best third-cycle displacement [cm]")
+    a = sols["asymmetric (8)"]
+    j = np.arange(2, 2 + len(a.design_full["k_minus"]))
+    axs[2].bar(j - 0.2, a.design_full["k_minus"], 0.4, label="k− IPOPT")
+    axs[2].bar(j + 0.2, a.design_full["k_plus"], 0.4, label="k+ IPOPT", alpha=0.6)
+    axs[2].plot(j - 0.2, PAPER_K_MINUS, "k_", ms=18, mew=2, label="paper k− (GA)")
+    axs[2].set_xlabel("passive joint (proximal → distal)")
+    axs[2].set_ylabel("stiffness [N·cm/rad]")
+    for ax in axs:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    km = np.asarray(a.design_full["k_minus"])
+    taper = bool(np.all(np.diff(km[1:]) <= 0))
+    md = f"""## joint-wise (paper Fig. 4)
+| paper | ours | agrees |
+|---|---|---|
+| all k+ at the 700 bound | k+ = {np.round(a.design_full['k_plus'], 1).tolist()} | {'yes' if np.all(np.asarray(a.design_full['k_plus']) > 699) else 'no: distal k+ is soft'} |
+| k− tapers proximal → distal, [700, 47, 28, 12] | k− = {np.round(km, 1).tolist()} | {'taper from joint 3 on' if taper else 'no'}; joint 2 {'stiff' if km[0] > 600 else 'not stiff'} |
+| asymmetric beats symmetric | asymmetric {a.cycle_displacement_cm:.3f} cm/cycle, symmetric {sols['symmetric (4)'].cycle_displacement_cm:.3f} | {'yes' if a.cycle_displacement_cm > sols['symmetric (4)'].cycle_displacement_cm else 'no'} |
+
+IPOPT: {a.status}, verified = {a.verified}, {a.iterations['total']} iterations, {a.wall_time_s:.0f} s.
+Baseline (differential evolution, paper's budget{' reduced for --quick' if quick else ''}):
+best third-cycle displacement {des['asymmetric (8)'].third_cycle_displacement_cm:.3f} cm after
+{des['asymmetric (8)'].nfev} simulations, {des['asymmetric (8)'].wall_time_s:.0f} s.
+"""
+    csv = results.to_csv(["family", "method", "status", "verified", "displacement_cm",
+                          "iterations_or_nfev", "wall_time_s", "k_plus", "k_minus_or_design"],
+                         out_rows)
+    return StudyOutput("joint-wise", {"joint_wise.csv": csv,
+                                      "joint_wise.png": results.figure_png(fig)},
+                       {"asymmetric": a.summary(), "symmetric": sols["symmetric (4)"].summary()},
+                       md, {"ipopt_success": bool(a.success)})
+
+
+# -------------------------------------------------------------------------------------------
+def fabrication(ref: Problem, quick=False) -> StudyOutput:
+    """Stiffness → joint thickness from the paper's calibration, for the paper's and our design."""
+    from .fabrication import CALIBRATION_MM, CALIBRATION_NCM, calibration_fit, thickness_table
+    fit = calibration_fit()
+    paper = {"k_plus": [700.0] * 4, "k_minus": [700.0, 47.0, 28.0, 12.0]}
+    rows = thickness_table(paper, fit)
+    fig, ax = _fig(figsize=(6, 4))
+    t = np.linspace(0.5, 5.5, 50)
+    ax.plot(CALIBRATION_MM, CALIBRATION_NCM, "ko", label="paper's measured joints")
+    ax.plot(t, fit.stiffness(t), "-", label=f"linear fit: k = {fit.slope:.2f}·t {fit.intercept:+.2f}"
+            f" (R² = {fit.r2:.3f})")
+    ax.set_xlabel("joint thickness t [mm]")
+    ax.set_ylabel("rotational stiffness k [N·cm/rad]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    table = "\n".join(f"| {r['joint']} | {r['k_minus_Ncm_rad']:.1f} | {r['thickness_mm']:.2f} | "
+                      f"{r['note']} |" for r in rows)
+    md = f"""## fabrication
+Linear fit to the paper's three fabricated joints: k = {fit.slope:.3f} N·cm/rad per mm × t
+{fit.intercept:+.3f} N·cm/rad (R² = {fit.r2:.3f} on these three points; the paper reports 0.93 on its
+full data). Joint thickness for the paper's design (k− per joint; k+ by a physical stop):
+
+| joint | k− [N·cm/rad] | thickness [mm] | note |
+|---|---|---|---|
+{table}
+
+`codesign.fabrication.thickness_table(design_full)` gives the same table for any design the tool
+returns (e.g. the `design_full` of `codesign solve`).
+"""
+    csv = results.to_csv(["joint", "k_minus_Ncm_rad", "thickness_mm", "note"],
+                         [[r["joint"], r["k_minus_Ncm_rad"], r["thickness_mm"], r["note"]]
+                          for r in rows])
+    return StudyOutput("fabrication", {"fabrication.csv": csv,
+                                       "fabrication.png": results.figure_png(fig)},
+                       {"slope": fit.slope, "intercept": fit.intercept, "r2": fit.r2}, md,
+                       {"fit_monotone": fit.slope > 0})
+
+
+STUDIES = {"stiffness-sweep": stiffness_sweep, "joint-wise": joint_wise,
+           "torque-cost": torque_cost, "body-drag": body_drag, "drag-depth": drag_depth,
+           "media": media, "fabrication": fabrication}
+
+
+def run_study(name: str, ref: Problem, quick: bool = False) -> StudyOutput:
+    if name not in STUDIES:
+        raise ValueError(f"study: must be one of {', '.join(STUDIES)}, got {name!r}")
+    return STUDIES[name](ref, quick=quick)
