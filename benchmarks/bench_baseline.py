@@ -37,6 +37,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--generations", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--max-fold-deg", type=float, default=None,
+                    help="restrict DE to |q| <= this (the NLP admits 180 deg); default: the "
+                         "paper's unconstrained search")
     args = ap.parse_args()
     pr = load_problem(ROOT / "problems" / "reference.yaml", [
         "design.k_plus=[700,700,700,700]", "design.k_minus=[100,100,100,100]",
@@ -50,6 +53,7 @@ def main():
           f"{t_ipopt:.1f} s")
     t0 = time.perf_counter()
     de = evolutionary_baseline(pr, generations=args.generations, seed=args.seed,
+                               max_fold_deg=args.max_fold_deg,
                                progress=lambda m: print("  DE", m, flush=True))
     t_de = time.perf_counter() - t0
     print(f"DE: {de.nfev} simulations of 3 cycles, population {de.population}, "

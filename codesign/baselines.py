@@ -32,10 +32,13 @@ def paper_population(nvars: int) -> int:
 
 
 class _Fitness:
-    """Picklable fitness: −(third-cycle displacement) [cm] of the design with scaled d."""
+    """Picklable fitness: −(third-cycle displacement) [cm] of the design with scaled d.
 
-    def __init__(self, problem: Problem, free):
-        self.problem, self.free = problem, tuple(free)
+    max_fold_deg: if set, a design whose joints fold beyond it (|q| > max_fold_deg in the three
+    cycles) is infeasible (fitness +1e3) — the admissible set of the cycle NLP (|q| ≤ 180°)."""
+
+    def __init__(self, problem: Problem, free, max_fold_deg=None):
+        self.problem, self.free, self.max_fold_deg = problem, tuple(free), max_fold_deg
         self._space = None
 
     def __call__(self, d):
@@ -45,6 +48,9 @@ class _Fitness:
         res = simulate(self.problem, cycles=3, p=self._space.p_of(np.asarray(d)))
         if not res.success:
             return 1e3                      # a failed simulation is a very bad design
+        if self.max_fold_deg is not None and np.rad2deg(
+                np.abs(res.trajectory.q).max()) > self.max_fold_deg:
+            return 1e3
         return -res.cycle_displacement_cm[2]
 
 
@@ -64,15 +70,17 @@ class BaselineResult:
 
 def evolutionary_baseline(problem: Problem, free=None, *, generations: int = 200,
                           population: int | None = None, seed: int = 0,
-                          workers: int | None = None, progress=None) -> BaselineResult:
-    """Differential evolution with the paper's GA budget over ``free`` (default codesign.free)."""
+                          workers: int | None = None, progress=None,
+                          max_fold_deg: float | None = None) -> BaselineResult:
+    """Differential evolution with the paper's GA budget over ``free`` (default codesign.free).
+    ``max_fold_deg`` restricts it to the cycle NLP's admissible set (see :class:`_Fitness`)."""
     free = tuple(problem.codesign.free if free is None else free)
     space = DesignSpace.from_problem(problem, free)
     nd = space.size
     P = population or paper_population(nd)
     popsize = math.ceil(P / nd)
     workers = workers or os.cpu_count() or 1
-    fit = _Fitness(problem, free)
+    fit = _Fitness(problem, free, max_fold_deg)
     hist = []
     t0 = time.perf_counter()
     say = progress or (lambda msg: None)

@@ -128,7 +128,7 @@ Displacement and ⟨T²⟩ over the first 10 cycles, normalised by the hard-stop
 |---|---|---|
 | hard stop peaks near θ_low ≈ −30° | peak Δx/Δx_ref = {hx[ih]:.3f} at θ_low = {thetas[ih]:g}° (⟨T²⟩/ref {ht[ih]:.2f}) | {'yes' if -40 <= thetas[ih] <= -20 else 'no'} |
 | flexible best at k− = 100 (Δx 1.16, ⟨T²⟩ 1.09) | best Δx/Δx_ref = {fx[jf]:.3f} at k− = {ks[jf]:g} (⟨T²⟩/ref {ft[jf]:.2f}) | {'yes' if 50 <= ks[jf] <= 150 else 'no'} |
-| flexible reaches the hard stop's best with ~23 % less torque | the least ⟨T²⟩/ref of uniform-k− designs reaching Δx/ref {hx[ih]:.3f}: {best_flex_torque:.2f} vs hard stop {ht[ih]:.2f} | {'yes' if best_flex_torque < ht[ih] else 'no'} |
+| flexible reaches the hard stop's best with ~23 % less torque | {f"the least ⟨T²⟩/ref of uniform-k− designs reaching Δx/ref {hx[ih]:.3f}: {best_flex_torque:.2f} vs hard stop {ht[ih]:.2f}" if np.isfinite(best_flex_torque) else f"no uniform-k− design reaches the hard stop's best Δx/ref {hx[ih]:.3f} (their best: {fx[jf]:.3f}); see the joint-wise front in docs/CODESIGN.md, which does at ⟨T²⟩/ref 0.83"} | {'yes' if best_flex_torque < ht[ih] else 'no'} |
 | torque rises as mobility is restricted (θ_low → 0, k− ↑) | ⟨T²⟩ ratio at θ_low = 0°: {ht[0]:.2f}, −90°: {ht[-1]:.2f}; k− = {ks[0]:g}: {ft[0]:.2f}, {ks[-1]:g}: {ft[-1]:.2f} | {'yes' if ht[0] > ht[-1] and ft[-1] > ft[0] else 'no'} |
 """
     csv = results.to_csv(["family", "parameter", "dx_over_ref", "T2_over_ref"],
@@ -225,8 +225,10 @@ def drag_depth(ref: Problem, quick=False) -> StudyOutput:
         cs = ax.contourf(drags, depths, Z, 14, cmap="viridis")
         fig.colorbar(cs, ax=ax, label="net displacement, 10 cycles [cm]")
         ax.set_title(t, fontsize=9)
-    lim = np.nanmax(np.abs(D)) or 1.0
-    cs = axs[2].contourf(drags, depths, D, 14, cmap="RdBu", vmin=-lim, vmax=lim)
+    from matplotlib.colors import TwoSlopeNorm
+    lim = float(np.nanmax(np.abs(D))) or 1.0
+    cs = axs[2].contourf(drags, depths, D, np.linspace(-lim, lim, 21), cmap="RdBu_r",
+                         norm=TwoSlopeNorm(0.0, -lim, lim))
     fig.colorbar(cs, ax=axs[2], label="optimal − suboptimal [cm]")
     if (D < 0).any() and (D > 0).any():
         axs[2].contour(drags, depths, D, [0.0], colors="k", linewidths=1.5)
@@ -358,6 +360,9 @@ def joint_wise(ref: Problem, quick=False) -> StudyOutput:
 | asymmetric beats symmetric | asymmetric {a.cycle_displacement_cm:.3f} cm/cycle, symmetric {sols['symmetric (4)'].cycle_displacement_cm:.3f} | {'yes' if a.cycle_displacement_cm > sols['symmetric (4)'].cycle_displacement_cm else 'no'} |
 
 IPOPT: {a.status}, verified = {a.verified}, {a.iterations['total']} iterations, {a.wall_time_s:.0f} s.
+IPOPT maximises the limit-cycle displacement per cycle; the baseline's fitness is the third
+cycle from the straight start, which for symmetric springs is still a transient (the symmetric
+limit cycle has Δx = 0 for k ≥ 50 N·cm/rad), so the two symmetric figures measure different things.
 Baseline (differential evolution, paper's budget{' reduced for --quick' if quick else ''}):
 best third-cycle displacement {des['asymmetric (8)'].third_cycle_displacement_cm:.3f} cm after
 {des['asymmetric (8)'].nfev} simulations, {des['asymmetric (8)'].wall_time_s:.0f} s.
