@@ -93,17 +93,12 @@ def cmd_simulate(args) -> int:
     problem = load_problem(args.problem, args.overrides)
     res = simulate(problem, halving=args.halving)
     summary = {"problem": problem.name, **res.summary(), "versions": results.versions()}
-    tr = res.trajectory
-    header = ["t_s", "x_cm", "phi1_rad"] + [f"q{i + 2}_rad" for i in range(tr.q.shape[1])] + [
-        "torque_Ncm"]
-    rows = ([float(tr.t[k]), float(tr.x[k]), float(tr.phi1[k]), *map(float, tr.q[k]),
-             float(tr.torque[k])] for k in range(len(tr.t)))
     fig = plots.simulation_figure(res, _stepper(problem).model, title=problem.name)
     out = _out_dir(args, problem, "simulate")
     results.write_bundle(out, {
         "problem.yaml": results.problem_yaml(problem),
         "summary.json": results.to_json(summary),
-        "trajectory.csv": results.to_csv(header, rows),
+        "trajectory.csv": results.trajectory_csv(res.trajectory),
         "simulate.png": results.figure_png(fig),
     })
     if args.json:
@@ -171,10 +166,20 @@ def cmd_sweep(args) -> int:
     return 0 if res.success.all() else 3
 
 
+def _problem_with_free(args, extra=(), require: bool = True):
+    """Load the problem with --set overrides and --free fields (codesign.free)."""
+    overrides = list(args.overrides) + list(extra)
+    if args.free:
+        overrides.append("codesign.free=[" + ", ".join(args.free) + "]")
+    problem = load_problem(args.problem, overrides)
+    if require and not problem.codesign.free:
+        raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus (or set "
+                           "codesign.free in the problem file)")
+    return problem
+
+
 def _free_overrides(args) -> list[str]:
     extra = []
-    if args.free:
-        extra.append("codesign.free=[" + ", ".join(args.free) + "]")
     if args.objective:
         extra.append(f"codesign.objective={args.objective}")
     if args.budget is not None:
@@ -194,10 +199,7 @@ def cmd_solve(args) -> int:
     from .nlp.cycle import CycleEquations
     from .nlp.io import load_solution, solution_npz
     from .simulate import Trajectory
-    problem = load_problem(args.problem, list(args.overrides) + _free_overrides(args))
-    if not problem.codesign.free:
-        raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus (or set "
-                           "codesign.free in the problem file)")
+    problem = _problem_with_free(args, _free_overrides(args))
     warm = load_solution(args.warm_start) if args.warm_start else None
 
     def progress(msg):
@@ -217,11 +219,7 @@ def cmd_solve(args) -> int:
         Y, V = eq.layout.Y(sol.w), eq.layout.Vs(sol.w) * eq.vscale
         traj = Trajectory(t=eq.t, x=Y[:, 0], q=Y[:, 1:], phi1=eq.phi, torque=np.r_[np.nan, T],
                           v=np.vstack([np.full(Y.shape[1], np.nan), V]))
-        header = ["t_s", "x_cm", "phi1_rad"] + [f"q{i + 2}_rad" for i in range(Y.shape[1] - 1)] \
-            + ["torque_Ncm"]
-        rows = ([float(traj.t[k]), float(traj.x[k]), float(traj.phi1[k]), *map(float, traj.q[k]),
-                 float(traj.torque[k])] for k in range(len(traj.t)))
-        files["cycle.csv"] = results.to_csv(header, rows)
+        files["cycle.csv"] = results.trajectory_csv(traj)
         files["solution.npz"] = solution_npz(sol)
         files["solve.png"] = results.figure_png(
             plots.solution_figure(sol, traj, eq.model, title=problem.name))
@@ -242,10 +240,7 @@ def cmd_solve(args) -> int:
 
 def cmd_inspect(args) -> int:
     from . import inspect, results
-    overrides = list(args.overrides)
-    if args.free:
-        overrides.append("codesign.free=[" + ", ".join(args.free) + "]")
-    problem = load_problem(args.problem, overrides)
+    problem = _problem_with_free(args, require=False)
     funcs = inspect.model_functions(problem)
     tables = [inspect.function_table(f) for f in funcs.values()]
     report = {"problem": problem.name, "functions": tables}
@@ -294,12 +289,7 @@ def cmd_pareto(args) -> int:
     from . import results
     from .fronts import pareto_figure
     from .pareto import pareto_front
-    overrides = list(args.overrides)
-    if args.free:
-        overrides.append("codesign.free=[" + ", ".join(args.free) + "]")
-    problem = load_problem(args.problem, overrides)
-    if not problem.codesign.free:
-        raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus")
+    problem = _problem_with_free(args)
     if args.points < 2:
         raise ProblemError(f"--points: must be an integer >= 2, got {args.points}")
     front = pareto_front(problem, args.points, warm=not args.cold,
@@ -364,12 +354,7 @@ def cmd_baseline(args) -> int:
     from . import results
     from .baselines import evolutionary_baseline
     from .simulate import limit_cycle
-    overrides = list(args.overrides)
-    if args.free:
-        overrides.append("codesign.free=[" + ", ".join(args.free) + "]")
-    problem = load_problem(args.problem, overrides)
-    if not problem.codesign.free:
-        raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus")
+    problem = _problem_with_free(args)
     if args.generations < 1:
         raise ProblemError(f"--generations: must be an integer >= 1, got {args.generations}")
     res = evolutionary_baseline(problem, generations=args.generations,

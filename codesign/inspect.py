@@ -13,7 +13,6 @@ import tempfile
 from pathlib import Path
 
 import casadi as ca
-import numpy as np
 
 from .model import build_model
 from .problem import Problem

@@ -91,3 +91,12 @@ def write_bundle(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Pat
             raise
         written.append(out / name)
     return written
+
+
+def trajectory_csv(traj) -> str:
+    """t, x, φ1, q per joint, actuator torque per sample of a Trajectory (units in the header)."""
+    m = traj.q.shape[1]
+    header = ["t_s", "x_cm", "phi1_rad"] + [f"q{i + 2}_rad" for i in range(m)] + ["torque_Ncm"]
+    rows = ([float(traj.t[k]), float(traj.x[k]), float(traj.phi1[k]), *map(float, traj.q[k]),
+             float(traj.torque[k])] for k in range(len(traj.t)))
+    return to_csv(header, rows)

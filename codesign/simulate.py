@@ -254,7 +254,7 @@ def limit_cycle(problem: Problem, *, steps_per_cycle: int | None = None, y0=None
     """Simulate cycle after cycle (from the straight start, or y0) until the cycle repeats."""
     N = steps_per_cycle or problem.simulation.steps_per_cycle
     y = np.zeros(problem.mechanism.links) if y0 is None else np.asarray(y0, float).copy()
-    done, prev_d, prev_q = 0, None, None
+    done = 0
     while done < max_cycles:
         c = min(chunk, max_cycles - done)
         res = simulate(problem, steps_per_cycle=N, cycles=c, y0=np.r_[0.0, y[1:]], p=p)
@@ -274,7 +274,6 @@ def limit_cycle(problem: Problem, *, steps_per_cycle: int | None = None, y0=None
                               last.torque_cost_N2cm2, last,
                               f"cycle repeated after {done} cycles (Δq {dq:.1e} rad, "
                               f"Δ(Δx) {dd:.1e} cm)")
-        prev_d, prev_q = ds[-1], qs[-1]
     last = simulate(problem, steps_per_cycle=N, cycles=1, y0=np.r_[0.0, y[1:]], p=p)
     return LimitCycle(False, done + 1, last.cycle_displacement_cm[0], last.torque_cost_N2cm2,
                       last, f"cycle did not repeat to {tol:g} within {max_cycles} cycles "

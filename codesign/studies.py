@@ -383,6 +383,8 @@ def fabrication(ref: Problem, quick=False) -> StudyOutput:
     fit = calibration_fit()
     paper = {"k_plus": [700.0] * 4, "k_minus": [700.0, 47.0, 28.0, 12.0]}
     rows = thickness_table(paper, fit)
+    mine = {"k_plus": list(ref.joint_values("k_plus")), "k_minus": list(ref.joint_values("k_minus"))}
+    rows_mine = thickness_table(mine, fit)
     fig, ax = _fig(figsize=(6, 4))
     t = np.linspace(0.5, 5.5, 50)
     ax.plot(CALIBRATION_MM, CALIBRATION_NCM, "ko", label="paper's measured joints")
@@ -392,8 +394,10 @@ def fabrication(ref: Problem, quick=False) -> StudyOutput:
     ax.set_ylabel("rotational stiffness k [N·cm/rad]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    table = "\n".join(f"| {r['joint']} | {r['k_minus_Ncm_rad']:.1f} | {r['thickness_mm']:.2f} | "
-                      f"{r['note']} |" for r in rows)
+    def md_table(rs):
+        return "\n".join(f"| {r['joint']} | {r['k_minus_Ncm_rad']:.1f} | {r['thickness_mm']:.2f} | "
+                         f"{r['note']} |" for r in rs)
+    table = md_table(rows)
     md = f"""## fabrication
 Linear fit to the paper's three fabricated joints: k = {fit.slope:.3f} N·cm/rad per mm × t
 {fit.intercept:+.3f} N·cm/rad (R² = {fit.r2:.3f} on these three points; the paper reports 0.93 on its
@@ -403,12 +407,16 @@ full data). Joint thickness for the paper's design (k− per joint; k+ by a phys
 |---|---|---|---|
 {table}
 
-`codesign.fabrication.thickness_table(design_full)` gives the same table for any design the tool
-returns (e.g. the `design_full` of `codesign solve`).
+The problem's own design (`codesign study fabrication --set "design.k_minus=[…]"` for any design,
+e.g. the `design_full` of a `codesign solve`; in Python `codesign.fabrication.thickness_table`):
+
+| joint | k− [N·cm/rad] | thickness [mm] | note |
+|---|---|---|---|
+{md_table(rows_mine)}
 """
-    csv = results.to_csv(["joint", "k_minus_Ncm_rad", "thickness_mm", "note"],
-                         [[r["joint"], r["k_minus_Ncm_rad"], r["thickness_mm"], r["note"]]
-                          for r in rows])
+    csv = results.to_csv(["design", "joint", "k_minus_Ncm_rad", "thickness_mm", "note"],
+                         [[who, r["joint"], r["k_minus_Ncm_rad"], r["thickness_mm"], r["note"]]
+                          for who, rs in (("paper", rows), ("problem", rows_mine)) for r in rs])
     return StudyOutput("fabrication", {"fabrication.csv": csv,
                                        "fabrication.png": results.figure_png(fig)},
                        {"slope": fit.slope, "intercept": fit.intercept, "r2": fit.r2}, md,

@@ -73,7 +73,7 @@ class CycleEquations:
         self.N = N = int(N or problem.codesign.steps_per_cycle)
         self.model = model = build_model(problem)
         ny, m = model.ny, model.ny - 1
-        self.layout = L = CycleLayout(ny, N)
+        self.layout = CycleLayout(ny, N)
         t, phi = stroke_grid(problem, N, 1)
         self.t, self.phi = t, phi
         self.h = h = t[1] - t[0]
@@ -166,7 +166,7 @@ class CycleEquations:
         """C(w, d) (n_eq,) and the torques T_k (N,)."""
         G, T = self._map(*self._args(w, self.space.p_of(d)))
         G, T = np.asarray(G), np.asarray(T).ravel()
-        L, ny = self.layout, self.layout.ny
+        L = self.layout
         Y = L.Y(w)
         C = np.concatenate([[Y[0, 0]], G.T.ravel(), Y[-1, 1:] - Y[0, 1:]])
         return C, T
