@@ -119,7 +119,6 @@ def torque_cost(ref: Problem, quick=False) -> StudyOutput:
     # flexible designs reaching the hard stop's best displacement: their least torque
     reach = fx >= hx[ih] - 1e-12
     best_flex_torque = float(ft[reach].min()) if reach.any() else np.nan
-    mono_h = bool(np.all(np.diff(ht) <= 1e-9)) if False else None
     md = f"""## torque-cost (paper Fig. 7)
 Displacement and ⟨T²⟩ over the first 10 cycles, normalised by the hard-stop design θ_low = −45°
 (Δx_ref = {dx0:.3f} cm, ⟨T²⟩_ref = {t0:.5g} N²·cm²).
@@ -134,7 +133,6 @@ Displacement and ⟨T²⟩ over the first 10 cycles, normalised by the hard-stop
     csv = results.to_csv(["family", "parameter", "dx_over_ref", "T2_over_ref"],
                          [["hard_stop", t, a, b] for t, a, b in zip(thetas, hx, ht)] +
                          [["flexible_k_minus", k, a, b] for k, a, b in zip(ks, fx, ft)])
-    del mono_h
     return StudyOutput("torque-cost", {"torque_cost.csv": csv,
                                        "torque_cost.png": results.figure_png(fig)},
                        {"reference_cm": dx0, "reference_N2cm2": t0}, md,

@@ -8,7 +8,8 @@ What diverges, and what we do instead (measured on the reference problem, N = 40
   4 free k−). Scaling the design to [0, 1], scaling and bounding the velocities (see
   :mod:`codesign.nlp.cycle`) stops the divergence, but convergence stays erratic: 80–500+
   iterations depending on the start, some runs hitting the iteration limit.
-- Feasible-path phase (``reduced``): IPOPT (limited-memory Hessian) over the scaled design d only.
+- Feasible-path phase (``reduced``): IPOPT over the scaled design d only, with exact Hessians
+  from second-order adjoints (limited-memory BFGS took 185 iterations for 4 variables; exact: 22).
   Every trial design's periodic cycle is solved exactly (damped sparse Newton on the cycle
   equations, from the nearest converged cycle; the simulator's limit cycle as fallback), and the
   gradients of Δx and ⟨T²⟩ come from one adjoint solve each with the same LU factors. Every
@@ -16,9 +17,9 @@ What diverges, and what we do instead (measured on the reference problem, N = 40
 - Simultaneous phase (``polish``): the full-space NLP over (w, d) with the exact Hessian, started
   from the feasible-path optimum with its multipliers (the adjoints) — IPOPT's own KKT test on
   the joint problem. Its return status is the status reported.
-- Multistart (``codesign.multistart``): the landscape has several local optima (seen: 4.77,
-  4.80, 5.08 cm/cycle for 8 free stiffnesses from different starts), so further seeded starting
-  designs (Latin hypercube) are solved too and the best verified design is returned.
+- Multistart (``codesign.multistart``): the landscape has several local optima (seen for 8 free
+  stiffnesses from different starts: 4.79, 4.98 and 5.11 cm/cycle), so further seeded starting
+  designs (Latin hypercube) are solved too and the best is polished, verified and returned.
 
 Verification: the returned design is re-simulated by the forward simulator (a) from the NLP's
 periodic state for one cycle and (b) from the straight start until the cycle repeats; it is
