@@ -152,7 +152,7 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
     na, nb = _nets(rows[:len(ks)]), _nets(rows[len(ks):2 * len(ks)])
     rc = rows[2 * len(ks):]
     nc = _nets(rc)
-    fig, axs = _fig(1, 3, figsize=(15, 4.2))
+    fig, axs = _fig(1, 4, figsize=(20, 4.2))
     axs[0].plot(ks, na, "-o", label="no body drag")
     axs[0].plot(ks, nb, "-s", label="F_b = 11 N")
     axs[0].set_xlabel("k− [N·cm/rad] (k+ = 700)")
@@ -168,6 +168,34 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
     axs[2].plot(drags, nc, "-o", color="C3")
     axs[2].set_xlabel("body drag F_b [N]")
     axs[2].set_ylabel("net displacement, 10 cycles [cm]")
+    # propulsive force: the medium's x-force on the appendage with the body held (ẋ = 0) along
+    # the F_b = 11 N motion; the body moves only while |thrust| exceeds the drag threshold F_b
+    from .model import params_from_problem
+    from .simulate import _stepper, simulate
+    pr11 = ref.replace(**{"design.k_minus": 100.0, "body.drag_N": 11.0})
+    sim = simulate(pr11, cycles=3)
+    tr = sim.trajectory
+    model = _stepper(pr11).model
+    p0 = params_from_problem(pr11.replace(**{"body.drag_N": 0.0}))
+    thrust = np.full(len(tr.t), np.nan)
+    for k in range(1, len(tr.t)):
+        yd = np.array(tr.v[k])
+        yd[0] = 0.0
+        rate = (tr.phi1[k] - tr.phi1[k - 1]) / (tr.t[k] - tr.t[k - 1])
+        thrust[k] = float(model.residual(tr.y[k], yd, tr.phi1[k], rate, p0)[0])
+    axs[3].plot(tr.t, thrust, color="C0", lw=1, label="propulsive force (body held)")
+    axs[3].axhline(11.0, color="k", ls="--", lw=1, label="± drag threshold F_b = 11 N")
+    axs[3].axhline(-11.0, color="k", ls="--", lw=1)
+    ax2 = axs[3].twinx()
+    ax2.plot(tr.t, tr.x, color="C3", lw=1)
+    ax2.set_ylabel("body position x [cm]", color="C3")
+    axs[3].set_xlabel("time t [s]")
+    axs[3].set_ylabel("appendage x-force at ẋ = 0 [N]")
+    axs[3].set_title("F_b = 11 N, k− = 100: the body moves only beyond the threshold", fontsize=8)
+    axs[3].legend(fontsize=7, loc="lower left")
+    moving = np.abs(tr.v[1:, 0]) > 1.0
+    beyond = np.abs(thrust[1:]) > 11.0
+    agree = float(np.mean(moving == beyond))
     for ax in axs:
         ax.grid(alpha=0.3)
     i0, i1, j = int(np.nanargmax(na)), int(np.nanargmax(nb)), int(np.nanargmax(nc))
@@ -176,7 +204,8 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
 |---|---|---|
 | optimal k− shifts with body drag (80 → 75) | best k− {ks[i0]:g} without drag, {ks[i1]:g} with F_b = 11 N (grid step {'coarse' if quick else '10–50'} N·cm/rad) | {'yes' if ks[i0] != ks[i1] else 'not resolved on this grid'} |
 | an optimal, non-zero drag magnitude exists (≈ 10 N) | Δx vs F_b peaks at F_b = {drags[j]:g} N ({nc[j]:.2f} cm vs {nc[0]:.2f} cm at 0 N) | {'yes' if 0 < j < len(drags) - 1 else 'no: displacement falls monotonically with drag' if j == 0 else 'no'} |
-| with drag, larger displacement in some regimes | max over k− with drag {np.nanmax(nb):.2f} vs without {np.nanmax(na):.2f} cm | {'yes' if np.nanmax(nb) > np.nanmax(na) else 'no'} |
+| with drag, larger displacement in some regimes | with F_b = 11 N larger at k− = {", ".join(f"{k:g}" for k, x, y in zip(ks, na, nb) if y > x) or "none"} (e.g. {nb[0]:.2f} vs {na[0]:.2f} cm at k− = {ks[0]:g}) | {'yes' if np.any(nb > na) else 'no'} |
+| forward motion only when the propulsive force exceeds F_b | the body moves (|ẋ| > 1 cm/s) exactly when the held-body thrust exceeds 11 N at {100 * agree:.1f} % of the steps (F_b = 11 N, k− = 100, 3 cycles) | {'yes' if agree > 0.95 else 'partly'} |
 """
     csv = results.to_csv(["k_minus", "net_no_drag_cm", "net_drag11_cm"],
                          [[k, x, y] for k, x, y in zip(ks, na, nb)]) + "\n" + results.to_csv(
@@ -184,7 +213,8 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
     return StudyOutput("body-drag", {"body_drag.csv": csv, "body_drag.png": results.figure_png(fig)},
                        {"best_k_no_drag": ks[i0], "best_k_drag": ks[i1],
                         "best_drag_N": drags[j]}, md,
-                       {"curves_finite": bool(np.isfinite(na).all() and np.isfinite(nb).all())})
+                       {"curves_finite": bool(np.isfinite(na).all() and np.isfinite(nb).all()),
+                        "threshold_agreement": agree})
 
 
 # -------------------------------------------------------------------------------------------
