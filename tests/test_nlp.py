@@ -167,3 +167,11 @@ def test_symmetric_family_frees_one_stiffness_per_joint(reference):
     ov = space.overrides(d)
     assert ov["design.k_minus"] == ov["design.k_plus"] == [50.0, 60.0, 70.0, 80.0]
     assert sym.replace(**ov).joint_values("k_minus") == (50.0, 60.0, 70.0, 80.0)
+
+
+def test_changed_bounds_do_not_reuse_a_stale_solver(uniform):
+    a = solve(uniform)
+    b = solve(uniform.replace(**{"codesign.bounds": {"design.k_minus": [0, 80]}}))
+    assert a.success and b.success
+    assert a.design["k_minus"] == pytest.approx(92.48, abs=0.05)
+    assert b.design["k_minus"] == pytest.approx(80.0, abs=1e-3)     # the new upper bound is active

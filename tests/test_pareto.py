@@ -68,3 +68,19 @@ def test_pareto_cli_marks_every_point(tmp_path, capsys):
                 "verified"} <= set(p)
     assert rc == (0 if all(p["success"] and p["verified"] for p in s["points"]) else 3)
     assert (tmp_path / "p" / "pareto.png").exists() and (tmp_path / "p" / "pareto.csv").exists()
+
+
+@pytest.mark.slow
+def test_fronts_quick_draws_all_families(tmp_path, capsys):
+    import json
+
+    from codesign.cli import main
+
+    from .conftest import PROBLEMS
+    assert main(["fronts", str(PROBLEMS / "reference.yaml"), "--quick", "--json", "--out",
+                 str(tmp_path / "f")]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert set(s["fronts"]) == {"joint-wise asymmetric", "uniform asymmetric", "symmetric"}
+    assert all(len(v) == 4 for v in s["fronts"].values())
+    assert len(s["hard_stop"]) == 7 and s["reference_cycle_displacement_cm"] > 0
+    assert (tmp_path / "f" / "fronts.png").stat().st_size > 10000

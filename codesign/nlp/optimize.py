@@ -312,7 +312,8 @@ def _joint_solver(eq: CycleEquations, problem: Problem, ipopt_opts: dict):
     """
     from ..simulate import _structure_key
     cs = problem.codesign
-    key = (_structure_key(problem), eq.space.names, eq.space.fields, eq.space.S.tobytes(), eq.N,
+    key = (_structure_key(problem), eq.space.names, eq.space.fields, eq.space.S.tobytes(),
+           eq.space.lo.tobytes(), eq.space.hi.tobytes(), eq.space.to_p_units.tobytes(), eq.N,
            cs.objective, cs.torque_budget_N2cm2 is None, cs.min_displacement_cm is None,
            repr(sorted(ipopt_opts.items())))
     if key in _JOINT_SOLVERS:
