@@ -251,7 +251,12 @@ class LimitCycle:
 
 def limit_cycle(problem: Problem, *, steps_per_cycle: int | None = None, y0=None, p=None,
                 max_cycles: int = 300, tol: float = 1e-7, chunk: int = 5) -> LimitCycle:
-    """Simulate cycle after cycle (from the straight start, or y0) until the cycle repeats."""
+    """Simulate cycle after cycle (from the straight start, or y0) until the cycle repeats.
+
+    The figures are those of the last simulated cycle; ``last`` is the last chunk of cycles
+    (its trajectory ends with that cycle)."""
+    if max_cycles < 1:
+        raise ValueError(f"max_cycles: must be >= 1, got {max_cycles}")
     N = steps_per_cycle or problem.simulation.steps_per_cycle
     y = np.zeros(problem.mechanism.links) if y0 is None else np.asarray(y0, float).copy()
     done = 0
@@ -269,12 +274,10 @@ def limit_cycle(problem: Problem, *, steps_per_cycle: int | None = None, y0=None
         dd = abs(ds[-1] - ds[-2]) if len(ds) > 1 else math.inf
         y = tr.y[-1]
         if dq <= tol and dd <= tol:
-            last = simulate(problem, steps_per_cycle=N, cycles=1, y0=np.r_[0.0, y[1:]], p=p)
-            return LimitCycle(True, done + 1, last.cycle_displacement_cm[0],
-                              last.torque_cost_N2cm2, last,
-                              f"cycle repeated after {done} cycles (Δq {dq:.1e} rad, "
-                              f"Δ(Δx) {dd:.1e} cm)")
-    last = simulate(problem, steps_per_cycle=N, cycles=1, y0=np.r_[0.0, y[1:]], p=p)
-    return LimitCycle(False, done + 1, last.cycle_displacement_cm[0], last.torque_cost_N2cm2,
-                      last, f"cycle did not repeat to {tol:g} within {max_cycles} cycles "
-                            f"(last Δq {dq:.1e} rad, Δ(Δx) {dd:.1e} cm)")
+            break
+    converged = dq <= tol and dd <= tol
+    t2_last = float(np.mean(tr.torque[-N:] ** 2))
+    msg = (f"cycle repeated after {done} cycles (Δq {dq:.1e} rad, Δ(Δx) {dd:.1e} cm)"
+           if converged else f"cycle did not repeat to {tol:g} within {max_cycles} cycles "
+                             f"(last Δq {dq:.1e} rad, Δ(Δx) {dd:.1e} cm)")
+    return LimitCycle(converged, done, float(ds[-1]), t2_last, res, msg)
