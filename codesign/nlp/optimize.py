@@ -100,22 +100,21 @@ class _Reduced:
         self.anchors = [(None, w0)]       # (d, converged w) pairs, newest last
         self.cache: dict = {}
         self.lus: dict = {}
-        self.solves = 0
 
     def _cycle(self, d):
+        """The periodic cycle at d, from the nearest recent converged cycle; None when it does
+        not solve or lies outside the joint NLP's bounds."""
         eq = self.eq
-        d_near, w_near = min(self.anchors[-8:], key=lambda a: np.inf if a[0] is None
-                             else np.linalg.norm(a[0] - d))
-        if d_near is None:
-            d_near, w_near = self.anchors[-1]
-        w, r, _, lu = eq.solve_cycle(d, w_near)
+        recent = [a for a in self.anchors[-8:] if a[0] is not None]
+        w_near = (min(recent, key=lambda a: np.linalg.norm(a[0] - d))[1] if recent
+                  else self.anchors[0][1])
+        w, _, _, lu = eq.solve_cycle(d, w_near)
         if lu is None:                     # fallback: simulate to the limit cycle, then Newton
             q0 = eq.layout.Y(w_near)[0]
             lc = limit_cycle(self.problem, steps_per_cycle=eq.N, y0=q0, p=eq.space.p_of(d),
                              max_cycles=200, tol=1e-6)
             if lc.last.success:
-                w, r, _, lu = eq.solve_cycle(d, eq.guess_from_trajectory(lc.last.trajectory))
-        self.solves += 1
+                w, _, _, lu = eq.solve_cycle(d, eq.guess_from_trajectory(lc.last.trajectory))
         if lu is None:
             return None
         self.anchors.append((np.array(d), w))
@@ -503,7 +502,8 @@ def solve(problem: Problem, *, free=None, warm_start: dict | None = None,
 
     free : override ``problem.codesign.free``. warm_start : a loaded solution (see
     :func:`codesign.nlp.io.load_solution`) with the same free variables and grid: its design,
-    cycle and multipliers start the joint NLP directly (IPOPT warm start), with no multistart.
+    cycle and design-bound multipliers start the feasible-path phase (IPOPT warm-start options),
+    with no multistart; the joint NLP then starts from that phase's optimum as usual.
     progress(msg) : called with one-line progress messages.
     """
     t0 = time.perf_counter()
@@ -514,7 +514,7 @@ def solve(problem: Problem, *, free=None, warm_start: dict | None = None,
     N = eq.N
     ipopt_opts = dict(cs.ipopt)
     has_g = _has_constraint(problem)
-    red_iters, history, starts_out = 0, {}, []
+    red_iters = 0
 
     if warm_start is not None:
         if tuple(warm_start["space_names"]) != space.names or int(warm_start["N"]) != N:
@@ -547,7 +547,9 @@ def solve(problem: Problem, *, free=None, warm_start: dict | None = None,
     F_start = red.eval(d_user)[0]
     if not np.all(np.isfinite(F_start)):
         return _failure(problem, space, eq, "initial_cycle_failed",
-                        "the periodic cycle of the starting design did not solve", t0)
+                        "the periodic cycle of the starting design did not solve, or lies outside "
+                        "the joint NLP's bounds (|q| <= 180 deg, |body speed| <= 2x tip speed, "
+                        "joint rates <= 12x the stroke rate)", t0)
     if F0 is None:
         F0 = F_start
     a, b = _coefficients(problem, F0)
