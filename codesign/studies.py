@@ -37,8 +37,23 @@ def _grid_k(quick):
     return sorted(set([10.0] + list(np.arange(50.0, 501.0, 50.0)) + fine))
 
 
+def _col(rows, key):
+    """A figure of every simulation, NaN where the simulation failed."""
+    return np.array([r[key] if r["success"] else np.nan for r in rows], float)
+
+
 def _nets(rows):
-    return np.array([r["net_displacement_cm"] if r["success"] else np.nan for r in rows])
+    return _col(rows, "net_displacement_cm")
+
+
+def _status(rows) -> str:
+    """The line every simulation study ends with: did all its simulations converge?"""
+    bad = [r for r in rows if not r["success"]]
+    if not bad:
+        return (f"\nAll {len(rows)} simulations converged (no unrecovered step; "
+                f"{sum(r['recovered_steps'] for r in rows)} recovered steps in all).\n")
+    return (f"\n**{len(bad)} of {len(rows)} simulations FAILED** (drawn as gaps, NaN in the "
+            f"CSV); first: {bad[0]['message']}\n")
 
 
 # -------------------------------------------------------------------------------------------
@@ -79,6 +94,7 @@ The symmetric net displacement is the start-up transient; its steady cycle is mi
 (Δx per cycle < 1e-6 cm by the 10th cycle for k ≥ 100 N·cm/rad; k = 50 needs ~20 cycles). For softer symmetric springs the straight start
 reaches a symmetry-broken cycle (docs/MODEL_NOTES.md).
 """
+    md += _status(rows)
     return StudyOutput("stiffness-sweep", {"stiffness_sweep.csv": csv,
                                            "stiffness_sweep.png": results.figure_png(fig)},
                        {"k": ks, "asymmetric_net_cm": na.tolist(), "symmetric_net_cm": ns.tolist(),
@@ -98,11 +114,14 @@ def torque_cost(ref: Problem, quick=False) -> StudyOutput:
     refp = ref.replace(**{"design.spring": "hard_stop", "design.theta_low_deg": -45.0})
     rows = run_many([refp] + hs + fl, "torque-cost sims", cycles=10)
     r0, rh, rf = rows[0], rows[1:1 + len(thetas)], rows[1 + len(thetas):]
+    if not r0["success"]:
+        raise RuntimeError(f"torque-cost: the reference design's simulation failed: "
+                           f"{r0['message']}")
     dx0, t0 = r0["net_displacement_cm"], r0["torque_cost_N2cm2"]
-    hx = np.array([r["net_displacement_cm"] for r in rh]) / dx0
-    ht = np.array([r["torque_cost_N2cm2"] for r in rh]) / t0
-    fx = np.array([r["net_displacement_cm"] for r in rf]) / dx0
-    ft = np.array([r["torque_cost_N2cm2"] for r in rf]) / t0
+    hx = _nets(rh) / dx0
+    ht = _col(rh, "torque_cost_N2cm2") / t0
+    fx = _nets(rf) / dx0
+    ft = _col(rf, "torque_cost_N2cm2") / t0
     fig, axs = _fig(1, 2, figsize=(11, 4.3))
     s1 = axs[0].scatter(ht, hx, c=thetas, cmap="viridis", edgecolors="k", linewidths=0.4)
     fig.colorbar(s1, ax=axs[0], label="θ_low [deg]")
@@ -133,6 +152,7 @@ Displacement and ⟨T²⟩ over the first 10 cycles, normalised by the hard-stop
     csv = results.to_csv(["family", "parameter", "dx_over_ref", "T2_over_ref"],
                          [["hard_stop", t, a, b] for t, a, b in zip(thetas, hx, ht)] +
                          [["flexible_k_minus", k, a, b] for k, a, b in zip(ks, fx, ft)])
+    md += _status(rows)
     return StudyOutput("torque-cost", {"torque_cost.csv": csv,
                                        "torque_cost.png": results.figure_png(fig)},
                        {"reference_cm": dx0, "reference_N2cm2": t0}, md,
@@ -174,6 +194,8 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
     from .simulate import _stepper, simulate
     pr11 = ref.replace(**{"design.k_minus": 100.0, "body.drag_N": 11.0})
     sim = simulate(pr11, cycles=3)
+    if not sim.success:
+        raise RuntimeError(f"body-drag: the F_b = 11 N simulation failed: {sim.message}")
     tr = sim.trajectory
     model = _stepper(pr11).model
     p0 = params_from_problem(pr11.replace(**{"body.drag_N": 0.0}))
@@ -210,6 +232,7 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
     csv = results.to_csv(["k_minus", "net_no_drag_cm", "net_drag11_cm"],
                          [[k, x, y] for k, x, y in zip(ks, na, nb)]) + "\n" + results.to_csv(
         ["drag_N", "net_cm"], [[f, x] for f, x in zip(drags, nc)])
+    md += _status(rows)
     return StudyOutput("body-drag", {"body_drag.csv": csv, "body_drag.png": results.figure_png(fig)},
                        {"best_k_no_drag": ks[i0], "best_k_drag": ks[i1],
                         "best_drag_N": drags[j]}, md,
@@ -278,6 +301,7 @@ suboptimal: uniform k− = 100, k+ = 700. Net displacement over 10 cycles.
                           "difference_cm"],
                          [[s, f, A[i, j], B[i, j], D[i, j]] for i, s in enumerate(depths)
                           for j, f in enumerate(drags)])
+    md += _status(rows)
     return StudyOutput("drag-depth", {"drag_depth.csv": csv,
                                       "drag_depth.png": results.figure_png(fig)},
                        {"optimal": opt, "difference_has_both_signs": both}, md,
@@ -333,6 +357,7 @@ depends on them.
 """
     csv = results.to_csv(["k_minus", "granular_net_cm", "viscous_net_cm"],
                          [[k, a, b] for k, a, b in zip(ks, ng, nv)])
+    md += _status(rows)
     return StudyOutput("media", {"media.csv": csv, "media.png": results.figure_png(fig)},
                        {"best_k_granular": ks[ig], "best_k_viscous": ks[iv]}, md,
                        {"curves_finite": bool(np.isfinite(ng).all() and np.isfinite(nv).all())})
