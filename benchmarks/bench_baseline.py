@@ -18,9 +18,11 @@ import numpy as np
 from pathlib import Path
 
 from codesign.baselines import evolutionary_baseline
-from codesign.nlp import DesignSpace, solve
+from codesign.nlp import DesignSpace, SolveOptions, solve
 from codesign.problem import load_problem
 from codesign.simulate import limit_cycle, simulate
+
+OPTS = SolveOptions(free=("design.k_plus", "design.k_minus"))
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -28,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def reevaluate(problem, space, d):
     pr = problem.replace(**space.overrides(d))
     third = simulate(pr, cycles=3).cycle_displacement_cm[2]
-    lc = limit_cycle(pr, steps_per_cycle=problem.codesign.steps_per_cycle)
+    lc = limit_cycle(pr, steps_per_cycle=OPTS.steps_per_cycle)
     qmax = float(np.rad2deg(np.abs(lc.last.trajectory.q).max()))
     return third, lc.cycle_displacement_cm, lc.converged, qmax
 
@@ -42,23 +44,22 @@ def main():
                          "paper's unconstrained search")
     args = ap.parse_args()
     pr = load_problem(ROOT / "problems" / "reference.yaml", [
-        "design.k_plus=[700,700,700,700]", "design.k_minus=[100,100,100,100]",
-        "codesign.free=[design.k_plus, design.k_minus]"])
-    space = DesignSpace.from_problem(pr)
-    solve(pr.replace(**{"codesign.ipopt": {"max_iter": 1}}))      # compile/caches, not timed
+        "design.k_plus=[700,700,700,700]", "design.k_minus=[100,100,100,100]"])
+    space = DesignSpace.from_problem(pr, OPTS)
+    solve(pr, OPTS.replace(ipopt={"max_iter": 1}))      # compile/caches, not timed
     t0 = time.perf_counter()
-    sol = solve(pr)
+    sol = solve(pr, OPTS)
     t_ipopt = time.perf_counter() - t0
     print(f"IPOPT: {sol.status}, verified={sol.verified}, {sol.iterations['total']} iterations, "
           f"{t_ipopt:.1f} s")
     t0 = time.perf_counter()
-    de = evolutionary_baseline(pr, generations=args.generations, seed=args.seed,
+    de = evolutionary_baseline(pr, OPTS.free, generations=args.generations, seed=args.seed,
                                max_fold_deg=args.max_fold_deg,
                                progress=lambda m: print("  DE", m, flush=True))
     t_de = time.perf_counter() - t0
     print(f"DE: {de.nfev} simulations of 3 cycles, population {de.population}, "
           f"{de.generations} generations, {t_de:.1f} s")
-    ip3, iplc, ipconv, ipq = reevaluate(pr, space, sol.d)
+    ip3, iplc, ipconv, ipq = reevaluate(pr, space, sol.warm_start.d)
     de3, delc, deconv, deq = reevaluate(pr, space, de.d)
     print("re-evaluated by the forward simulator (N = 400):")
     print(f"  {'':6} {'3rd-cycle Δx [cm]':>18} {'limit-cycle Δx [cm/cycle]':>26} "

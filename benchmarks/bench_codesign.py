@@ -16,9 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from codesign.nlp import solve
-from codesign.nlp.io import load_solution, solution_npz
-from codesign.problem import load_problem
+from codesign import SolveOptions, WarmStart, load_problem, solve
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,20 +34,19 @@ def main():
     ap.add_argument("--drag", type=float, default=2.0, help="body drag of the warm run [N]")
     args = ap.parse_args()
     base = load_problem(ROOT / "problems" / "reference.yaml", [
-        "design.k_plus=[700,700,700,700]", "design.k_minus=[100,100,100,100]",
-        "codesign.free=[design.k_plus, design.k_minus]"])
+        "design.k_plus=[700,700,700,700]", "design.k_minus=[100,100,100,100]"])
+    opts = SolveOptions(free=("design.k_plus", "design.k_minus"))
     t0 = time.perf_counter()
-    solve(base.replace(**{"codesign.ipopt": {"max_iter": 1}}))   # build + compile, not timed
+    solve(base, opts.replace(ipopt={"max_iter": 1}))   # build + compile, not timed
     print(f"warm-up (model build, compile, caches): {time.perf_counter() - t0:.1f} s")
-    cold = solve(base)
+    cold = solve(base, opts)
     show("cold, F_b = 0 N", cold)
     tmp = ROOT / "results" / "bench_codesign"
-    tmp.mkdir(parents=True, exist_ok=True)
-    (tmp / "solution.npz").write_bytes(solution_npz(cold))
+    cold.save(tmp, plot=False)
     changed = base.replace(**{"body.drag_N": args.drag})
-    warm = solve(changed, warm_start=load_solution(tmp / "solution.npz"))
+    warm = solve(changed, opts, warm_start=WarmStart.load(tmp))
     show(f"warm, F_b = {args.drag:g} N", warm)
-    ref = solve(changed)
+    ref = solve(changed, opts)
     show(f"cold, F_b = {args.drag:g} N (for comparison)", ref)
     print(f"warm / cold iterations (same problem, F_b = {args.drag:g} N): "
           f"{warm.iterations['total']} / {ref.iterations['total']} = "

@@ -23,12 +23,12 @@ def main():
     ap.add_argument("--family", choices=["uniform", "joint-wise"], default="joint-wise")
     args = ap.parse_args()
     ref = load_problem(ROOT / "problems" / "reference.yaml")
-    pr = family_problem(ref, "joint-wise asymmetric" if args.family == "joint-wise"
-                        else "uniform asymmetric")
-    pareto_front(pr.replace(**{"codesign.ipopt": {"max_iter": 1}}), 2)   # caches, not timed
+    pr, opts = family_problem(ref, "joint-wise asymmetric" if args.family == "joint-wise"
+                              else "uniform asymmetric")
+    pareto_front(pr, opts.replace(ipopt={"max_iter": 1}), 2)   # caches, not timed
     fronts = {}
     for mode in ("warm", "cold"):
-        f = pareto_front(pr, args.points, warm=(mode == "warm"),
+        f = pareto_front(pr, opts, args.points, warm=(mode == "warm"),
                          progress=lambda m, mode=mode: print(f"  [{mode}] {m}", flush=True))
         ok = sum(p.success and p.verified for p in f.points)
         fronts[mode] = f

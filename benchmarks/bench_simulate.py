@@ -21,7 +21,7 @@ import numpy as np
 
 from codesign.model import params_from_problem, stroke_grid
 from codesign.problem import load_problem
-from codesign.simulate import _stepper, simulate
+from codesign.simulate import simulate, stepper
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -54,7 +54,7 @@ def main():
                            ["design.k_plus=700", "design.k_minus=100", "simulation.cycles=10",
                             "simulation.steps_per_cycle=400"])
     t0 = time.perf_counter()
-    st = _stepper(problem)
+    st = stepper(problem)
     build = time.perf_counter() - t0
     p = params_from_problem(problem)
     ours, base = [], []

@@ -16,7 +16,6 @@ Every evaluation is one forward simulation (3 cycles), run in parallel over the 
 from __future__ import annotations
 
 import math
-import os
 import time
 from dataclasses import dataclass
 
@@ -38,13 +37,15 @@ class _Fitness:
     cycles) is infeasible (fitness +1e3) — the admissible set of the cycle NLP (|q| ≤ 180°)."""
 
     def __init__(self, problem: Problem, free, max_fold_deg=None):
+        from .nlp import SolveOptions
+        self.options = SolveOptions(free=tuple(free))
         self.problem, self.free, self.max_fold_deg = problem, tuple(free), max_fold_deg
         self._space = None
 
     def __call__(self, d):
         from .simulate import simulate
         if self._space is None:
-            self._space = DesignSpace.from_problem(self.problem, self.free)
+            self._space = DesignSpace.from_problem(self.problem, self.options)
         res = simulate(self.problem, cycles=3, p=self._space.p_of(np.asarray(d)))
         if not res.success:
             return 1e3                      # a failed simulation is a very bad design
@@ -68,18 +69,21 @@ class BaselineResult:
     failed_evaluations: int
 
 
-def evolutionary_baseline(problem: Problem, free=None, *, generations: int = 200,
+def evolutionary_baseline(problem: Problem, free, *, generations: int = 200,
                           population: int | None = None, seed: int = 0,
-                          workers: int | None = None, progress=None,
+                          workers: int | None = None, executor=None, progress=None,
                           max_fold_deg: float | None = None) -> BaselineResult:
-    """Differential evolution with the paper's GA budget over ``free`` (default codesign.free).
-    ``max_fold_deg`` restricts it to the cycle NLP's admissible set (see :class:`_Fitness`)."""
-    free = tuple(problem.codesign.free if free is None else free)
-    space = DesignSpace.from_problem(problem, free)
+    """Differential evolution with the paper's GA budget over the design fields ``free``
+    (within their default bounds). Fitness evaluations run on ``executor`` (its ``map``; default
+    local processes, ``workers`` of them). ``max_fold_deg`` restricts the search to the cycle
+    NLP's admissible set (see :class:`_Fitness`)."""
+    from .executor import local_executor
+    from .nlp import SolveOptions
+    free = tuple(free)
+    space = DesignSpace.from_problem(problem, SolveOptions(free=free))
     nd = space.size
     P = population or paper_population(nd)
     popsize = math.ceil(P / nd)
-    workers = workers or os.cpu_count() or 1
     fit = _Fitness(problem, free, max_fold_deg)
     hist = []
     t0 = time.perf_counter()
@@ -92,10 +96,11 @@ def evolutionary_baseline(problem: Problem, free=None, *, generations: int = 200
             say(f"generation {g}/{generations}: best third-cycle Δx "
                 f"{-intermediate_result.fun:.4f} cm ({time.perf_counter() - t0:.0f} s)")
 
-    res = differential_evolution(fit, [(0.0, 1.0)] * nd, maxiter=generations, popsize=popsize,
-                                 init="latinhypercube", tol=0.0, atol=0.0, seed=seed,
-                                 polish=False, updating="deferred", workers=workers,
-                                 callback=callback)
+    with local_executor(executor, workers) as ex:
+        res = differential_evolution(fit, [(0.0, 1.0)] * nd, maxiter=generations,
+                                     popsize=popsize, init="latinhypercube", tol=0.0, atol=0.0,
+                                     seed=seed, polish=False, updating="deferred",
+                                     workers=ex.map, callback=callback)
     wall = time.perf_counter() - t0
     return BaselineResult(space.as_dict(res.x), np.asarray(res.x), -float(res.fun),
                           int(res.nfev), len(hist), popsize * nd, wall, tuple(hist),

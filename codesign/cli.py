@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .problem import ProblemError, load_problem, unit_of
+from .problem import ProblemError, load_problem, split_overrides, unit_of
 
 
 def _add_problem_args(p: argparse.ArgumentParser):
@@ -21,6 +21,12 @@ def _add_problem_args(p: argparse.ArgumentParser):
                    metavar="dotted.key=VALUE", help="override a field (YAML-parsed value)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--out", default=None, help="output folder (default results/<name>/<command>)")
+    p.add_argument("--no-plot", action="store_true", help="write no figure (faster for scripts)")
+
+
+def _objective_names():
+    from .nlp.objectives import OBJECTIVES
+    return list(OBJECTIVES)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -42,7 +48,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "value, a list one value per joint")
     o.add_argument("--warm-start", default=None, metavar="FILE",
                    help="solution.npz (or its folder) of an earlier solve")
-    o.add_argument("--objective", choices=["max_displacement", "min_torque_cost"])
+    o.add_argument("--objective", default=None, metavar="NAME",
+                   help="a registered objective (default: the file's codesign.objective): "
+                        + ", ".join(_objective_names()))
     o.add_argument("--budget", type=float, default=None,
                    help="with max_displacement: <T^2> <= budget [N^2·cm^2]")
     o.add_argument("--min-displacement", type=float, default=None,
@@ -88,19 +96,13 @@ def _out_dir(args, problem, command: str) -> Path:
 
 
 def cmd_simulate(args) -> int:
-    from . import plots, results
-    from .simulate import _stepper, simulate
-    problem = load_problem(args.problem, args.overrides)
+    from . import results
+    from .simulate import simulate
+    problem = _load(args)[0]
     res = simulate(problem, halving=args.halving)
-    summary = {"problem": problem.name, **res.summary(), "versions": results.versions()}
-    fig = plots.simulation_figure(res, _stepper(problem).model, title=problem.name)
     out = _out_dir(args, problem, "simulate")
-    results.write_bundle(out, {
-        "problem.yaml": results.problem_yaml(problem),
-        "summary.json": results.to_json(summary),
-        "trajectory.csv": results.trajectory_csv(res.trajectory),
-        "simulate.png": results.figure_png(fig),
-    })
+    res.save(out, plot=not args.no_plot)
+    summary = res.summary()
     if args.json:
         print(results.to_json(summary), end="")
     else:
@@ -123,7 +125,7 @@ def cmd_sweep(args) -> int:
 
     from . import plots, results
     from .sweep import parse_values, sweep
-    problem = load_problem(args.problem, args.overrides)
+    problem = _load(args)[0]
     values = parse_values(args.values)
     res = sweep(problem, args.param, values, workers=args.workers)
     cols = ["value", "success", "net_displacement_cm", "third_cycle_displacement_cm",
@@ -142,17 +144,17 @@ def cmd_sweep(args) -> int:
                      unit=f"[{unit}]" if unit else "")
     ax.set_title(f"{problem.name}: {problem.simulation.cycles} cycles, "
                  f"{problem.simulation.steps_per_cycle} steps/cycle", fontsize=9)
-    summary = {"problem": problem.name, "param": args.param, "values": list(values),
-               "workers": res.workers, "wall_time_s": res.wall_time_s,
+    summary = {"kind": "sweep", "problem": problem.name, "param": args.param,
+               "values": list(values), "workers": res.workers, "wall_time_s": res.wall_time_s,
                "success": bool(res.success.all()), "points": list(res.rows),
-               "versions": results.versions()}
+               "provenance": results.provenance()}
     out = _out_dir(args, problem, "sweep")
-    results.write_bundle(out, {
-        "problem.yaml": results.problem_yaml(problem),
-        "sweep.json": results.to_json(summary),
-        "sweep.csv": results.to_csv(header, csv_rows),
-        "sweep.png": results.figure_png(fig),
-    })
+    files = {"problem.yaml": results.bundle_yaml(problem),
+             "sweep.json": results.to_json(summary),
+             "sweep.csv": results.to_csv(header, csv_rows)}
+    if not args.no_plot:
+        files["sweep.png"] = results.figure_png(fig)
+    results.write_bundle(out, files)
     if args.json:
         print(results.to_json(summary), end="")
     else:
@@ -166,16 +168,20 @@ def cmd_sweep(args) -> int:
     return 0 if res.success.all() else 3
 
 
-def _problem_with_free(args, extra=(), require: bool = True):
-    """Load the problem with --set overrides and --free fields (codesign.free)."""
-    overrides = list(args.overrides) + list(extra)
-    if args.free:
-        overrides.append("codesign.free=[" + ", ".join(args.free) + "]")
-    problem = load_problem(args.problem, overrides)
-    if require and not problem.codesign.free:
+def _load(args, extra=(), require_free: bool = False):
+    """(Problem, SolveOptions) from the problem file, ``--set`` (``codesign.*`` items go to the
+    options), ``extra`` option overrides and ``--free`` fields."""
+    from .nlp import load_options
+    physical, solver = split_overrides(args.overrides)
+    problem = load_problem(args.problem, physical)
+    solver = solver + list(extra)
+    if getattr(args, "free", None):
+        solver.append("codesign.free=[" + ", ".join(args.free) + "]")
+    options = load_options(args.problem, solver)
+    if require_free and not options.free:
         raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus (or set "
                            "codesign.free in the problem file)")
-    return problem
+    return problem, options
 
 
 def _free_overrides(args) -> list[str]:
@@ -183,47 +189,26 @@ def _free_overrides(args) -> list[str]:
     if args.objective:
         extra.append(f"codesign.objective={args.objective}")
     if args.budget is not None:
-        extra.append(f"codesign.torque_budget_N2cm2={args.budget}")
+        extra.append(f"codesign.torque_budget_N2cm2={args.budget!r}")
     if args.min_displacement is not None:
-        extra.append(f"codesign.min_displacement_cm={args.min_displacement}")
+        extra.append(f"codesign.min_displacement_cm={args.min_displacement!r}")
     if args.multistart is not None:
         extra.append(f"codesign.multistart={args.multistart}")
     return extra
 
 
 def cmd_solve(args) -> int:
-    import numpy as np
-
-    from . import plots, results
-    from .nlp import solve
-    from .nlp.cycle import CycleEquations
-    from .nlp.io import load_solution, solution_npz
-    from .simulate import Trajectory
-    problem = _problem_with_free(args, _free_overrides(args))
-    warm = load_solution(args.warm_start) if args.warm_start else None
+    from . import results
+    from .nlp import WarmStart, solve
+    problem, options = _load(args, _free_overrides(args), require_free=True)
+    warm = WarmStart.load(args.warm_start) if args.warm_start else None
 
     def progress(msg):
         print(f"[solve] {msg}", file=sys.stderr, flush=True)
-    try:
-        sol = solve(problem, warm_start=warm, progress=progress)
-    except ValueError as exc:
-        raise ProblemError(str(exc)) from None
-    summary = {"problem": problem.name, **sol.summary(), "versions": results.versions()}
+    sol = solve(problem, options, warm_start=warm, progress=progress)
     out = _out_dir(args, problem, "solve")
-    files = {"problem.yaml": results.problem_yaml(problem),
-             "solution.json": results.to_json(summary)}
-    if sol.w.size:
-        from .nlp.design import DesignSpace
-        eq = CycleEquations(problem, DesignSpace.from_problem(problem), sol.steps_per_cycle)
-        C, T = eq.residual(sol.w, sol.d)
-        Y, V = eq.layout.Y(sol.w), eq.layout.Vs(sol.w) * eq.vscale
-        traj = Trajectory(t=eq.t, x=Y[:, 0], q=Y[:, 1:], phi1=eq.phi, torque=np.r_[np.nan, T],
-                          v=np.vstack([np.full(Y.shape[1], np.nan), V]))
-        files["cycle.csv"] = results.trajectory_csv(traj)
-        files["solution.npz"] = solution_npz(sol)
-        files["solve.png"] = results.figure_png(
-            plots.solution_figure(sol, traj, eq.model, title=problem.name))
-    results.write_bundle(out, files)
+    sol.save(out, plot=not args.no_plot)
+    summary = sol.summary()
     if args.json:
         print(results.to_json(summary), end="")
     else:
@@ -240,13 +225,13 @@ def cmd_solve(args) -> int:
 
 def cmd_inspect(args) -> int:
     from . import inspect, results
-    problem = _problem_with_free(args, require=False)
+    problem, options = _load(args)
     funcs = inspect.model_functions(problem)
     tables = [inspect.function_table(f) for f in funcs.values()]
     report = {"problem": problem.name, "functions": tables}
-    files = {"problem.yaml": results.problem_yaml(problem)}
-    if problem.codesign.free:
-        nlp, jac, hess = inspect.nlp_structure(problem)
+    files = {"problem.yaml": results.bundle_yaml(problem, options)}
+    if options.free:
+        nlp, jac, hess = inspect.nlp_structure(problem, options)
         report["nlp"] = nlp
         files["sparsity.png"] = results.figure_png(inspect.spy_figure(
             jac, hess, f"{problem.name}: joint cycle NLP, free {', '.join(nlp['free'])}"))
@@ -275,34 +260,17 @@ def cmd_inspect(args) -> int:
     return 0
 
 
-def _front_rows(front):
-    header = ["kind", "budget_N2cm2", "cycle_displacement_cm", "torque_cost_N2cm2", "status",
-              "verified", "non_dominated", "warm", "iterations", "wall_time_s", "design"]
-    rows = [[p.kind, p.budget_N2cm2 if p.budget_N2cm2 is not None else float("nan"),
-             p.cycle_displacement_cm, p.torque_cost_N2cm2, p.status, p.verified, p.non_dominated,
-             p.warm, p.iterations, p.wall_time_s,
-             " ".join(f"{k}={v:.4g}" for k, v in p.design.items())] for p in front.points]
-    return header, rows
-
-
 def cmd_pareto(args) -> int:
     from . import results
-    from .fronts import pareto_figure
     from .pareto import pareto_front
-    problem = _problem_with_free(args)
+    problem, options = _load(args, require_free=True)
     if args.points < 2:
         raise ProblemError(f"--points: must be an integer >= 2, got {args.points}")
-    front = pareto_front(problem, args.points, warm=not args.cold,
+    front = pareto_front(problem, options, args.points, warm=not args.cold,
                          progress=lambda m: print(f"[pareto] {m}", file=sys.stderr, flush=True))
-    summary = {"problem": problem.name, "free": list(front.free), "points": [
-        p.row() for p in front.points], "wall_time_s": front.wall_time_s,
-        "iterations": front.iterations, "versions": results.versions()}
-    header, rows = _front_rows(front)
     out = _out_dir(args, problem, "pareto")
-    results.write_bundle(out, {"problem.yaml": results.problem_yaml(problem),
-                               "pareto.json": results.to_json(summary),
-                               "pareto.csv": results.to_csv(header, rows),
-                               "pareto.png": results.figure_png(pareto_figure(front))})
+    front.save(out, plot=not args.no_plot)
+    summary = front.summary()
     if args.json:
         print(results.to_json(summary), end="")
     else:
@@ -321,27 +289,31 @@ def cmd_pareto(args) -> int:
 def cmd_fronts(args) -> int:
     from . import results
     from .fronts import all_fronts, families_figure
-    problem = load_problem(args.problem, list(args.overrides))
+    from .pareto import front_rows
+    problem, options = _load(args)
     thetas = np.linspace(0, -90, 7 if args.quick else 19)
-    fam = all_fronts(problem, points=4 if args.quick else args.points, thetas=thetas,
+    fam = all_fronts(problem, options, points=4 if args.quick else args.points, thetas=thetas,
                      progress=lambda m: print(f"[fronts] {m}", file=sys.stderr, flush=True))
     summary = {"problem": problem.name, "reference_cycle_displacement_cm": fam.reference_cm,
                "reference_torque_cost_N2cm2": fam.reference_N2cm2,
                "fronts": {k: [p.row() for p in f.points] for k, f in fam.fronts.items()},
                "hard_stop": [dataclasses.asdict(p) for p in fam.hard_stop],
-               "wall_time_s": fam.wall_time_s, "versions": results.versions()}
-    header, _ = _front_rows(next(iter(fam.fronts.values())))
+               "wall_time_s": fam.wall_time_s, "provenance": results.provenance()}
+    header = ["family", "budget_N2cm2", "cycle_displacement_cm", "torque_cost_N2cm2", "status",
+              "verified", "non_dominated", "kind", "design"]
     rows = []
     for k, f in fam.fronts.items():
-        rows += [[k, *r] for r in _front_rows(f)[1]]
-    rows += [["hard stop", f"theta_low_deg={p.theta_low_deg:g}", float("nan"),
-              p.cycle_displacement_cm, p.torque_cost_N2cm2,
+        h, rs = front_rows(f)
+        for r in rs:
+            design = " ".join(f"{n}={v!r}" for n, v in zip(h[10:], r[10:]) if v == v)
+            rows.append([k, r[1], r[2], r[3], r[4], r[5], r[6], r[0], design])
+    rows += [["hard stop", float("nan"), p.cycle_displacement_cm, p.torque_cost_N2cm2,
               "ok" if p.success and p.converged else p.message, p.success and p.converged,
-              "", False, 0, float("nan"), ""] for p in fam.hard_stop]
+              "", "simulation", f"theta_low_deg={p.theta_low_deg:g}"] for p in fam.hard_stop]
     out = _out_dir(args, problem, "fronts")
-    results.write_bundle(out, {"problem.yaml": results.problem_yaml(problem),
+    results.write_bundle(out, {"problem.yaml": results.bundle_yaml(problem, options),
                                "fronts.json": results.to_json(summary),
-                               "fronts.csv": results.to_csv(["family"] + header, rows),
+                               "fronts.csv": results.to_csv(header, rows),
                                "fronts.png": results.figure_png(families_figure(fam))})
     if args.json:
         print(results.to_json(summary), end="")
@@ -354,16 +326,16 @@ def cmd_baseline(args) -> int:
     from . import results
     from .baselines import evolutionary_baseline
     from .simulate import limit_cycle
-    problem = _problem_with_free(args)
+    problem, options = _load(args, require_free=True)
     if args.generations < 1:
         raise ProblemError(f"--generations: must be an integer >= 1, got {args.generations}")
-    res = evolutionary_baseline(problem, generations=args.generations,
+    res = evolutionary_baseline(problem, options.free, generations=args.generations,
                                 population=args.population, seed=args.seed,
                                 workers=args.workers,
                                 progress=lambda m: print(f"[baseline] {m}", file=sys.stderr,
                                                          flush=True))
     from .nlp.design import DesignSpace
-    best = problem.replace(**DesignSpace.from_problem(problem).overrides(res.d))
+    best = problem.replace(**DesignSpace.from_problem(problem, options).overrides(res.d))
     lc = limit_cycle(best, steps_per_cycle=problem.simulation.steps_per_cycle)
     summary = {"problem": problem.name, "method": "scipy differential_evolution",
                "design": res.design, "third_cycle_displacement_cm": res.third_cycle_displacement_cm,
@@ -371,7 +343,7 @@ def cmd_baseline(args) -> int:
                "limit_cycle_converged": lc.converged, "nfev": res.nfev,
                "generations": res.generations, "population": res.population, "seed": args.seed,
                "wall_time_s": res.wall_time_s, "message": res.message,
-               "versions": results.versions()}
+               "provenance": results.provenance()}
     out = _out_dir(args, problem, "baseline")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -383,7 +355,7 @@ def cmd_baseline(args) -> int:
                  fontsize=9)
     ax.grid(alpha=0.3)
     results.write_bundle(out, {
-        "problem.yaml": results.problem_yaml(problem),
+        "problem.yaml": results.bundle_yaml(problem, options),
         "baseline.json": results.to_json(summary),
         "history.csv": results.to_csv(["generation", "best_third_cycle_displacement_cm",
                                        "wall_time_s"], res.history),
@@ -446,14 +418,14 @@ def cmd_study(args) -> int:
     if args.name not in STUDIES:
         raise ProblemError(f"study: must be one of {', '.join(STUDIES)} or all, "
                            f"got {args.name!r}")
-    problem = load_problem(args.problem, list(args.overrides))
+    problem = _load(args)[0]
     out = run_study(args.name, problem, quick=args.quick)
     summary = {"study": out.name, "quick": args.quick, "problem": problem.name,
-               "checks": out.checks, **out.summary, "versions": results.versions()}
+               "checks": out.checks, **out.summary, "provenance": results.provenance()}
     d = Path(args.out) if args.out else Path("results") / args.name
     results.write_bundle(d, {**out.files, "summary.md": out.markdown,
                              "summary.json": results.to_json(summary),
-                             "problem.yaml": results.problem_yaml(problem)})
+                             "problem.yaml": results.bundle_yaml(problem)})
     if args.json:
         print(results.to_json(summary), end="")
     else:

@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from .nlp import SolveOptions
 from .pareto import ParetoFront, pareto_front
 from .problem import Problem
 from .simulate import limit_cycle
@@ -22,19 +23,24 @@ from .simulate import limit_cycle
 FAMILIES = ("joint-wise asymmetric", "uniform asymmetric", "symmetric")
 
 
-def family_problem(reference: Problem, family: str) -> Problem:
+def family_problem(reference: Problem, family: str,
+                   options: SolveOptions | None = None) -> tuple[Problem, SolveOptions]:
+    """The problem and solver settings of one design family (``options``' grid and tolerances
+    are kept; its free fields are the family's)."""
     m = reference.mechanism.passive_joints
+    options = options or SolveOptions()
     if family == "joint-wise asymmetric":
-        return reference.replace(**{"design.spring": "asymmetric",
-                                    "design.k_plus": [700.0] * m, "design.k_minus": [100.0] * m,
-                                    "codesign.free": ["design.k_plus", "design.k_minus"]})
+        return (reference.replace(**{"design.spring": "asymmetric", "design.k_plus": [700.0] * m,
+                                     "design.k_minus": [100.0] * m}),
+                options.replace(free=("design.k_plus", "design.k_minus")))
     if family == "uniform asymmetric":
-        return reference.replace(**{"design.spring": "asymmetric", "design.k_plus": 700.0,
-                                    "design.k_minus": 100.0, "codesign.free": ["design.k_minus"]})
+        return (reference.replace(**{"design.spring": "asymmetric", "design.k_plus": 700.0,
+                                     "design.k_minus": 100.0}),
+                options.replace(free=("design.k_minus",)))
     if family == "symmetric":
-        return reference.replace(**{"design.spring": "symmetric", "design.k_plus": [100.0] * m,
-                                    "design.k_minus": [100.0] * m,
-                                    "codesign.free": ["design.k_plus"]})
+        return (reference.replace(**{"design.spring": "symmetric", "design.k_plus": [100.0] * m,
+                                     "design.k_minus": [100.0] * m}),
+                options.replace(free=("design.k_plus",)))
     raise ValueError(f"family: must be one of {', '.join(FAMILIES)}, got {family!r}")
 
 
@@ -67,10 +73,12 @@ class Families:
     wall_time_s: float
 
 
-def all_fronts(reference: Problem, points: int = 10, thetas=None, progress=None) -> Families:
+def all_fronts(reference: Problem, options: SolveOptions | None = None, points: int = 10,
+               thetas=None, progress=None) -> Families:
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
-    N = reference.codesign.steps_per_cycle
+    options = options or SolveOptions()
+    N = options.steps_per_cycle
     thetas = np.linspace(0, -90, 19) if thetas is None else thetas
     ref = hard_stop_family(reference, [-45.0], N)[0]
     if not (ref.success and ref.converged):
@@ -81,7 +89,8 @@ def all_fronts(reference: Problem, points: int = 10, thetas=None, progress=None)
     fronts: dict[str, ParetoFront] = {}
     for fam in FAMILIES:
         say(f"front: {fam}")
-        fronts[fam] = pareto_front(family_problem(reference, fam), points,
+        pr, opts = family_problem(reference, fam, options)
+        fronts[fam] = pareto_front(pr, opts, points,
                                    progress=lambda m, f=fam: say(f"  [{f}] {m}"))
     say(f"hard-stop family: {len(thetas)} θ_low values by simulation")
     hs = hard_stop_family(reference, thetas, N)
@@ -145,7 +154,7 @@ def pareto_figure(front: ParetoFront, title: str = ""):
         ax.plot(t2[bad], dx[bad], "x", color="red", ms=8, mew=2, label="failed or not verified")
     ax.set_xlabel("torque cost ⟨T²⟩ [N²·cm²]")
     ax.set_ylabel("displacement per cycle Δx [cm]")
-    ax.set_title(title or f"{front.problem}: free {', '.join(front.free)}", fontsize=9)
+    ax.set_title(title or f"{front.name}: free {', '.join(front.free)}", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

@@ -33,14 +33,14 @@ def model_functions(problem: Problem) -> dict[str, ca.Function]:
                                   m.joints, m.element_forces)}
 
 
-def nlp_structure(problem: Problem):
+def nlp_structure(problem: Problem, options):
     """Sizes and sparsity patterns of the joint cycle NLP (variables (w, d))."""
+    from .nlp import joint
     from .nlp.cycle import CycleEquations
     from .nlp.design import DesignSpace
-    from .nlp.optimize import _joint_solver
-    space = DesignSpace.from_problem(problem)
-    eq = CycleEquations(problem, space, problem.codesign.steps_per_cycle)
-    S = _joint_solver(eq, problem, dict(problem.codesign.ipopt))[0]
+    space = DesignSpace.from_problem(problem, options)
+    eq = CycleEquations(problem, space, options.steps_per_cycle)
+    S = joint.build_joint(eq, options.objective_entry, dict(options.ipopt)).solver
     jac = S.get_function("nlp_jac_g").sparsity_out(1)
     hess = S.get_function("nlp_hess_l").sparsity_out(0)
     return {

@@ -7,18 +7,22 @@ between them ``points − 2`` budgets ε, evenly spaced in ⟨T²⟩, each solve
 
 from the highest budget down, each warm-started from its neighbour's solution (design, cycle and
 multipliers); a point whose warm solve fails is retried cold from the problem's own design.
-Every point is verified by re-simulation (see :mod:`codesign.nlp.optimize`). Failed or unverified
+Every point is verified by re-simulation (see :mod:`codesign.nlp.verify`). Failed or unverified
 points stay in the table, flagged; the non-dominated filter runs over the verified points only.
+The objective of each point is set on the :class:`~codesign.nlp.SolveOptions`, never on the
+problem.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .nlp import solve, warm_start_of
+from .nlp import SolveOptions, solve
 from .problem import Problem
+from .results import provenance
 
 
 def non_dominated(dx, t2) -> np.ndarray:
@@ -63,11 +67,29 @@ class ParetoPoint:
 
 @dataclass(frozen=True)
 class ParetoFront:
-    problem: str
+    """A front: its points (both ends and the budget points), how long it took, and what it
+    was computed from (``problem``: the Problem object; ``name``: its name)."""
+    name: str
     free: tuple
     points: tuple
     wall_time_s: float
     iterations: int
+    problem: Problem | None = field(default=None, repr=False)
+    options: SolveOptions | None = field(default=None, repr=False)
+    provenance: dict = field(default_factory=dict, repr=False)
+
+    def summary(self) -> dict:
+        """The JSON summary, as ``pareto.json`` holds it."""
+        return {"kind": "pareto", "problem": self.name, "free": list(self.free),
+                "points": [p.row() for p in self.points], "wall_time_s": self.wall_time_s,
+                "iterations": self.iterations,
+                "options": None if self.options is None else self.options.to_dict(),
+                "provenance": self.provenance}
+
+    def save(self, out_dir, plot: bool = True):
+        """Write the bundle (problem.yaml, pareto.json, pareto.csv, pareto.png)."""
+        from .results import save_front
+        return save_front(self, out_dir, plot=plot)
 
     def arrays(self):
         dx = np.array([p.cycle_displacement_cm for p in self.points])
@@ -84,55 +106,73 @@ def _point(sol, kind, budget, warm, t0) -> ParetoPoint:
                        sol.message)
 
 
-def pareto_front(problem: Problem, points: int = 10, *, warm: bool = True,
-                 progress=None) -> ParetoFront:
-    """ε-constraint front of ``problem`` (its ``codesign.free`` variables) with ``points`` points."""
+def front_rows(front: ParetoFront):
+    """CSV header and rows of a front: one column per design variable, full precision."""
+    names = []
+    for p in front.points:
+        names += [n for n in p.design if n not in names]
+    header = ["kind", "budget_N2cm2", "cycle_displacement_cm", "torque_cost_N2cm2", "status",
+              "verified", "non_dominated", "warm", "iterations", "wall_time_s"] + names
+    rows = [[p.kind, p.budget_N2cm2 if p.budget_N2cm2 is not None else float("nan"),
+             p.cycle_displacement_cm, p.torque_cost_N2cm2, p.status, p.verified, p.non_dominated,
+             p.warm, p.iterations, p.wall_time_s] + [p.design.get(n, float("nan")) for n in names]
+            for p in front.points]
+    return header, rows
+
+
+def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, warm: bool = True,
+                 progress=None, cache=None) -> ParetoFront:
+    """ε-constraint front of ``problem`` over ``options.free`` with ``points`` points."""
     if points < 2:
         raise ValueError("points: must be >= 2 (the two ends of the front)")
     say = progress or (lambda msg: None)
     t_all = time.perf_counter()
-    base = problem.replace(**{"codesign.torque_budget_N2cm2": None,
-                              "codesign.min_displacement_cm": None})
-    out: list[ParetoPoint] = []
+
+    def run(objective, budget=None, warm_start=None):
+        opts = options.replace(objective=objective, torque_budget_N2cm2=budget,
+                               min_displacement_cm=None)
+        return solve(problem, opts, warm_start=warm_start, cache=cache)
 
     t0 = time.perf_counter()
-    top = solve(base.replace(**{"codesign.objective": "max_displacement"}))
-    out.append(_point(top, "max_displacement", None, False, t0))
+    top = run("max_displacement")
+    out = [_point(top, "max_displacement", None, False, t0)]
     say(f"point 1/{points}: max Δx {top.cycle_displacement_cm:.4f} cm at ⟨T²⟩ "
         f"{top.torque_cost_N2cm2:.5g} ({top.status}, verified={top.verified})")
     t0 = time.perf_counter()
-    low = solve(base.replace(**{"codesign.objective": "min_torque_cost"}))
+    low = run("min_torque_cost")
     say(f"point {points}/{points}: min ⟨T²⟩ {low.torque_cost_N2cm2:.5g} at Δx "
         f"{low.cycle_displacement_cm:.4f} cm ({low.status}, verified={low.verified})")
     low_point = _point(low, "min_torque_cost", None, False, t0)
-
     # the budgets span the two ends; an unverified low end still bounds the range (it is flagged)
     if top.success and np.isfinite(low.torque_cost_N2cm2) and points > 2:
         budgets = np.linspace(top.torque_cost_N2cm2, low.torque_cost_N2cm2, points)[1:-1]
         prev = top
         for i, b in enumerate(budgets):
-            pb = base.replace(**{"codesign.objective": "max_displacement",
-                                 "codesign.torque_budget_N2cm2": float(b)})
             t0 = time.perf_counter()
             used_warm = warm and prev is not None and prev.success
-            sol = solve(pb, warm_start=warm_start_of(prev)) if used_warm else solve(pb)
+            sol = run("max_displacement_within_budget", float(b),
+                      prev.warm_start if used_warm else None)
             if used_warm and not sol.success:
                 say(f"  budget {b:.5g}: warm solve {sol.status}, verified={sol.verified}; "
                     f"retrying cold")
-                sol, used_warm = solve(pb), False
+                sol, used_warm = run("max_displacement_within_budget", float(b)), False
             out.append(_point(sol, "budget", float(b), used_warm, t0))
             say(f"point {i + 2}/{points}: ⟨T²⟩ ≤ {b:.5g}: Δx {sol.cycle_displacement_cm:.4f} cm, "
                 f"⟨T²⟩ {sol.torque_cost_N2cm2:.5g} ({sol.status}, verified={sol.verified}, "
                 f"{'warm' if used_warm else 'cold'}, {sol.iterations['total']} it)")
             prev = sol if sol.success else prev
     out.append(low_point)
-    dx = np.array([p.cycle_displacement_cm for p in out])
-    t2 = np.array([p.torque_cost_N2cm2 for p in out])
-    good = np.array([p.success and p.verified for p in out])
-    mask = np.zeros(len(out), bool)
+    return ParetoFront(problem.name, tuple(options.free), tuple(_mark_non_dominated(out)),
+                       time.perf_counter() - t_all, int(sum(p.iterations for p in out)),
+                       problem=problem, options=options, provenance=provenance())
+
+
+def _mark_non_dominated(points: list) -> list:
+    """The points with ``non_dominated`` set by the filter over the verified ones."""
+    dx = np.array([p.cycle_displacement_cm for p in points])
+    t2 = np.array([p.torque_cost_N2cm2 for p in points])
+    good = np.array([p.success and p.verified for p in points])
+    mask = np.zeros(len(points), bool)
     if good.any():
         mask[np.flatnonzero(good)] = non_dominated(dx[good], t2[good])
-    import dataclasses
-    out = [dataclasses.replace(p, non_dominated=bool(m)) for p, m in zip(out, mask)]
-    return ParetoFront(problem.name, tuple(problem.codesign.free), tuple(out),
-                       time.perf_counter() - t_all, int(sum(p.iterations for p in out)))
+    return [dataclasses.replace(p, non_dominated=bool(m)) for p, m in zip(points, mask)]

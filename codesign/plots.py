@@ -1,5 +1,10 @@
 """Figures. Every ``plot_*`` draws on the axes it is given (or new ones) and returns them; the
-library never calls ``plt.show()``. Axis labels carry units."""
+library never calls ``plt.show()``. Axis labels carry units.
+
+One per result: :func:`plot_simulation` (body position over time), :func:`plot_solution` (the
+co-designed cycle's body position), :func:`plot_front` (Δx against ⟨T²⟩); and the pieces they
+and the multi-panel figures (:func:`simulation_figure`, :func:`solution_figure`) are made of.
+"""
 from __future__ import annotations
 
 import matplotlib
@@ -65,13 +70,54 @@ def plot_snapshots(traj, joints_fn, steps_per_cycle: int, n_snap: int = 12, ax=N
     return ax
 
 
-def simulation_figure(result, model, title: str = ""):
+def _joints_fn(problem):
+    from .simulate import stepper
+    return stepper(problem).model.joints
+
+
+def plot_simulation(result, ax=None):
+    """Body position over time of a :class:`~codesign.simulate.SimulationResult`."""
+    ax = plot_body_x(result.trajectory, ax)
+    ax.set_title(f"net Δx = {result.net_displacement_cm:.3f} cm over {result.cycles} cycles",
+                 fontsize=9)
+    return ax
+
+
+def plot_solution(sol, ax=None):
+    """The co-designed periodic cycle's body position of a :class:`~codesign.nlp.CycleSolution`."""
+    ax = plot_body_x(sol.trajectory, ax)
+    ax.set_title(f"Δx/cycle = {sol.cycle_displacement_cm:.4f} cm, ⟨T²⟩ = "
+                 f"{sol.torque_cost_N2cm2:.5g} N²·cm² ({sol.status})", fontsize=9)
+    return ax
+
+
+def plot_front(front, ax=None, label: str | None = None, color=None):
+    """Δx per cycle against ⟨T²⟩ of a :class:`~codesign.pareto.ParetoFront`: non-dominated
+    verified points joined, dominated ones hollow, failed or unverified ones as red crosses."""
+    ax = _ax(ax)
+    dx, t2, ok, nd = front.arrays()
+    order = np.argsort(t2[nd])
+    line, = ax.plot(t2[nd][order], dx[nd][order], "-o", color=color,
+                    label=label or f"{front.name}: free {', '.join(front.free)}")
+    dom = ok & ~nd
+    if dom.any():
+        ax.plot(t2[dom], dx[dom], "o", mfc="none", color=line.get_color())
+    bad = ~ok & np.isfinite(dx) & np.isfinite(t2)
+    if bad.any():
+        ax.plot(t2[bad], dx[bad], "x", color="red", ms=8, mew=2)
+    ax.set_xlabel("torque cost ⟨T²⟩ [N²·cm²]")
+    ax.set_ylabel("displacement per cycle Δx [cm]")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def simulation_figure(result, title: str = ""):
     fig, axs = plt.subplots(2, 2, figsize=(10, 7))
     traj = result.trajectory
     plot_body_x(traj, axs[0, 0])
     plot_joint_angles(traj, axs[0, 1])
     plot_torque(traj, axs[1, 0])
-    plot_snapshots(traj, model.joints, result.steps_per_cycle, ax=axs[1, 1])
+    plot_snapshots(traj, _joints_fn(result.problem), result.steps_per_cycle, ax=axs[1, 1])
     status = "converged" if result.success else f"FAILED: {result.status}"
     fig.suptitle(f"{title}  net Δx = {result.net_displacement_cm:.3f} cm over {result.cycles} "
                  f"cycles, ⟨T²⟩ = {result.torque_cost_N2cm2:.4g} N²·cm²  [{status}]", fontsize=9)
@@ -114,13 +160,21 @@ def plot_design(design_full: dict, ax=None, paper: bool = True):
     return ax
 
 
-def solution_figure(sol, traj, model, title: str = ""):
-    fig, axs = plt.subplots(2, 2, figsize=(10, 7))
+def solution_figure(sol, title: str = ""):
+    fig, axs = plt.subplots(2, 3, figsize=(15, 7))
+    traj = sol.trajectory
     plot_body_x(traj, axs[0, 0])
     plot_joint_angles(traj, axs[0, 1])
-    plot_torque(traj, axs[1, 0])
+    plot_torque(traj, axs[0, 2])
+    plot_snapshots(traj, _joints_fn(sol.problem), sol.steps_per_cycle, ax=axs[1, 0])
     if "k_plus" in sol.design_full and sol.design_full["k_plus"]:
         plot_design(sol.design_full, axs[1, 1])
+    axs[1, 2].axis("off")
+    lines = [f"objective: {sol.objective}", f"IPOPT: {sol.status}",
+             f"iterations: {sol.iterations['total']}", f"verified: {sol.verified}"]
+    lines += [f"{k} = {v:.4g}" for k, v in sol.design.items()]
+    axs[1, 2].text(0.0, 1.0, "\n".join(lines), va="top", family="monospace", fontsize=8,
+                   transform=axs[1, 2].transAxes)
     state = ("optimal, verified" if sol.success else
              f"NOT A VERIFIED OPTIMUM: {sol.status}, verified={sol.verified}")
     fig.suptitle(f"{title}  Δx/cycle = {sol.cycle_displacement_cm:.4f} cm, ⟨T²⟩ = "

@@ -1,17 +1,32 @@
-"""Persisting results: JSON + CSV + PNG beside a copy of the problem, written atomically.
+"""Persisting results: JSON + CSV + PNG beside a copy of the problem, written atomically, and
+read back by :func:`load_result`.
 
-Everything a command writes is first rendered in memory; :func:`write_bundle` then writes each
+Everything a result writes is first rendered in memory; :func:`write_bundle` then writes each
 file to a temporary name in the target folder and renames it into place, so a reader never sees a
 half-written file and a run that fails before writing leaves nothing behind. No pickle.
+
+Bundles (one folder each; ``problem.yaml`` holds the problem and, for solves and fronts, the
+solver settings as its ``codesign:`` section, so the folder reproduces the run):
+
+- simulate: ``summary.json`` (:meth:`SimulationResult.summary`), ``trajectory.csv`` (t, x, φ1,
+  q per joint, torque, velocities; full precision), ``simulate.png``;
+- solve: ``solution.json`` (:meth:`CycleSolution.summary`), ``solution.npz`` (the
+  :class:`~codesign.nlp.WarmStart` arrays), ``cycle.csv`` (the cycle, as trajectory.csv),
+  ``solve.png``;
+- pareto: ``pareto.json`` (:meth:`ParetoFront.summary`), ``pareto.csv``, ``pareto.png``.
 """
 from __future__ import annotations
 
 import csv
+import datetime
+import functools
 import io
 import json
 import math
 import os
 import platform
+import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -19,6 +34,27 @@ import numpy as np
 import yaml
 
 
+@functools.lru_cache(maxsize=1)
+def _git_commit() -> str | None:
+    """The commit of the checkout codesign runs from (None outside a git checkout)."""
+    root = Path(__file__).resolve().parents[1]
+    if not (root / ".git").exists():
+        return None
+    try:
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def provenance() -> dict:
+    """Who computed a result: versions, git commit, command line, UTC time."""
+    return {**versions(), "git_commit": _git_commit(), "command": list(sys.argv),
+            "utc_time": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+
+
+@functools.lru_cache(maxsize=1)
 def versions() -> dict:
     import casadi
     import matplotlib
@@ -62,10 +98,6 @@ def to_csv(header: list[str], rows) -> str:
     return buf.getvalue()
 
 
-def problem_yaml(problem) -> str:
-    return yaml.safe_dump(problem.to_dict(), sort_keys=False)
-
-
 def figure_png(fig) -> bytes:
     import matplotlib.pyplot as plt
     buf = io.BytesIO()
@@ -94,9 +126,138 @@ def write_bundle(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Pat
 
 
 def trajectory_csv(traj) -> str:
-    """t, x, φ1, q per joint, actuator torque per sample of a Trajectory (units in the header)."""
+    """t, x, φ1, q per joint, actuator torque, then the velocities ẋ, q̇ per sample of a
+    Trajectory (units in the header; full precision; row 0's torque and velocities are empty)."""
     m = traj.q.shape[1]
-    header = ["t_s", "x_cm", "phi1_rad"] + [f"q{i + 2}_rad" for i in range(m)] + ["torque_Ncm"]
-    rows = ([float(traj.t[k]), float(traj.x[k]), float(traj.phi1[k]), *map(float, traj.q[k]),
-             float(traj.torque[k])] for k in range(len(traj.t)))
-    return to_csv(header, rows)
+    header = (["t_s", "x_cm", "phi1_rad"] + [f"q{i + 2}_rad" for i in range(m)] +
+              ["torque_Ncm", "xdot_cm_s"] + [f"q{i + 2}dot_rad_s" for i in range(m)])
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    data = np.column_stack([traj.t, traj.x, traj.phi1, traj.q, traj.torque, traj.v])
+    for row in data:
+        w.writerow(["" if not math.isfinite(v) else repr(float(v)) for v in row])
+    return buf.getvalue()
+
+
+def read_trajectory_csv(path: Path):
+    """A :class:`~codesign.simulate.Trajectory` from :func:`trajectory_csv`'s file."""
+    from .simulate import Trajectory
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    header, body = rows[0], rows[1:]
+    a = np.array([[float(v) if v != "" else np.nan for v in r] for r in body], float)
+    m = sum(1 for h in header if h.startswith("q") and h.endswith("_rad"))
+    return Trajectory(t=a[:, 0], x=a[:, 1], q=a[:, 3:3 + m], phi1=a[:, 2], torque=a[:, 3 + m],
+                      v=a[:, 4 + m:5 + 2 * m])
+
+
+# ---------------------------------------------------------------------------------------------
+# bundles
+def bundle_yaml(problem, options=None) -> str:
+    """problem.yaml of a bundle: the problem, and the solver settings as ``codesign:``."""
+    d = problem.to_dict()
+    if options is not None:
+        d["codesign"] = options.to_dict()
+    return yaml.safe_dump(d, sort_keys=False, allow_unicode=True)
+
+
+def save_simulation(res, out_dir, plot: bool = True) -> Path:
+    files = {"problem.yaml": bundle_yaml(res.problem), "summary.json": to_json(res.summary()),
+             "trajectory.csv": trajectory_csv(res.trajectory)}
+    if plot:
+        from . import plots
+        files["simulate.png"] = figure_png(plots.simulation_figure(res, title=res.problem.name))
+    write_bundle(out_dir, files)
+    return Path(out_dir)
+
+
+def save_solution(sol, out_dir, plot: bool = True) -> Path:
+    files = {"problem.yaml": bundle_yaml(sol.problem, sol.options),
+             "solution.json": to_json(sol.summary())}
+    if sol.warm_start is not None:
+        files["cycle.csv"] = trajectory_csv(sol.trajectory)
+        files["solution.npz"] = sol.warm_start.to_npz()
+        if plot:
+            from . import plots
+            files["solve.png"] = figure_png(plots.solution_figure(sol, title=sol.problem.name))
+    write_bundle(out_dir, files)
+    return Path(out_dir)
+
+
+def save_front(front, out_dir, plot: bool = True) -> Path:
+    from .pareto import front_rows
+    header, rows = front_rows(front)
+    files = {"problem.yaml": bundle_yaml(front.problem, front.options),
+             "pareto.json": to_json(front.summary()), "pareto.csv": to_csv(header, rows)}
+    if plot:
+        from .fronts import pareto_figure
+        files["pareto.png"] = figure_png(pareto_figure(front))
+    write_bundle(out_dir, files)
+    return Path(out_dir)
+
+
+def _read_json(path: Path) -> dict:
+    return json.loads(path.read_text())
+
+
+def _bundle_problem(d: Path):
+    from .nlp.options import SolveOptions
+    from .problem import problem_from_dict
+    raw = yaml.safe_load((d / "problem.yaml").read_text())
+    options = SolveOptions.from_dict(raw["codesign"]) if raw.get("codesign") else None
+    return problem_from_dict(raw), options
+
+
+def _nan(v):
+    return math.nan if v is None else v
+
+
+def load_result(path):
+    """Read a bundle written by ``simulate``, ``solve`` or ``pareto`` (CLI or ``.save``) back into
+    its result object, whose ``.summary()`` equals the JSON file written."""
+    from .validate import ProblemError
+    d = Path(path)
+    loaders = {"summary.json": _load_simulation, "solution.json": _load_solution,
+               "pareto.json": _load_front}
+    for name, loader in loaders.items():
+        if (d / name).is_file():
+            return loader(d, _read_json(d / name))
+    raise ProblemError(f"{d}: not a codesign result folder (no {', '.join(loaders)})")
+
+
+def _load_simulation(d: Path, s: dict):
+    from .simulate import SimulationResult
+    problem, _ = _bundle_problem(d)
+    traj = read_trajectory_csv(d / "trajectory.csv")
+    return SimulationResult(
+        s["success"], s["status"], s["message"], s["cycles"], s["steps_per_cycle"],
+        _nan(s["net_displacement_cm"]), tuple(s["cycle_displacement_cm"]),
+        _nan(s["third_cycle_displacement_cm"]), _nan(s["torque_cost_N2cm2"]),
+        tuple(s["recovered_step_indices"]), s["unrecovered_steps"], s["max_residual"],
+        s["wall_time_s"], traj, s.get("step_halving"), s["failed_step"], problem,
+        s.get("provenance", {}))
+
+
+def _load_solution(d: Path, s: dict):
+    from .nlp.result import CycleSolution, Verification, WarmStart
+    problem, options = _bundle_problem(d)
+    has_cycle = (d / "solution.npz").is_file()
+    return CycleSolution(
+        s["success"], s["status"], s["message"], s["verified"], s["design"], s["design_full"],
+        _nan(s["cycle_displacement_cm"]), _nan(s["torque_cost_N2cm2"]), s["objective"],
+        Verification.from_summary(s["verification"]), s["iterations"], s["wall_time_s"],
+        s["steps_per_cycle"], s["history"], tuple(s["starts"]),
+        trajectory=read_trajectory_csv(d / "cycle.csv") if has_cycle else None,
+        warm_start=WarmStart.load(d) if has_cycle else None, problem=problem, options=options,
+        provenance=s.get("provenance", {}))
+
+
+def _load_front(d: Path, s: dict):
+    from .pareto import ParetoFront, ParetoPoint
+    problem, options = _bundle_problem(d)
+    points = tuple(ParetoPoint(**{k: (_nan(v) if k in ("cycle_displacement_cm",
+                                                       "torque_cost_N2cm2") else v)
+                                  for k, v in p.items()}) for p in s["points"])
+    return ParetoFront(s["problem"], tuple(s["free"]), points, s["wall_time_s"], s["iterations"],
+                       problem=problem, options=options, provenance=s.get("provenance", {}))

@@ -25,11 +25,12 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .model import Model, build_model, params_from_problem, stroke_angle, stroke_grid
+from .cache import DEFAULT
+from .model import Model, build_model, params_from_problem, stroke_angle, stroke_grid, structure_key
 from .problem import Problem
 from .stepper import Stepper
 
@@ -75,10 +76,13 @@ class SimulationResult:
     trajectory: Trajectory
     halving: dict | None = None     # step-halving convergence figures, when asked
     failed_step: int | None = None
+    problem: Problem | None = field(default=None, repr=False)
+    provenance: dict = field(default_factory=dict, repr=False)
 
     def summary(self) -> dict:
-        """The JSON summary (no trajectory)."""
+        """The JSON summary (no trajectory), as ``summary.json`` holds it."""
         out = {
+            "kind": "simulate", "problem": getattr(self.problem, "name", None),
             "success": self.success, "status": self.status, "message": self.message,
             "cycles": self.cycles, "steps_per_cycle": self.steps_per_cycle,
             "net_displacement_cm": self.net_displacement_cm,
@@ -94,41 +98,34 @@ class SimulationResult:
         }
         if self.halving is not None:
             out["step_halving"] = self.halving
+        out["provenance"] = self.provenance
         return out
 
+    def save(self, out_dir, plot: bool = True):
+        """Write the bundle (problem.yaml, summary.json, trajectory.csv, simulate.png)."""
+        from . import results
+        return results.save_simulation(self, out_dir, plot=plot)
 
-_STEPPERS: dict = {}
 
-
-def _stepper(problem: Problem, model: Model | None = None) -> Stepper:
-    """Steppers are cached per (model structure, tolerance): building the rootfinder costs ~0.1 s."""
+def stepper(problem: Problem, cache=None) -> Stepper:
+    """The step machinery of ``problem``'s structure and tolerance, built once per ``cache``
+    (default :data:`codesign.cache.DEFAULT`): building the rootfinder costs ~0.1 s."""
     s = problem.simulation
-    key = (_structure_key(problem), s.newton_tol, s.max_newton_iter)
-    if key not in _STEPPERS:
-        _STEPPERS[key] = Stepper(model or build_model(problem), s.newton_tol, s.max_newton_iter,
-                                 block=BLOCK)
-    return _STEPPERS[key]
-
-
-def _structure_key(problem: Problem):
-    """Everything that shapes the symbolic model (not the numeric design in p)."""
-    d = problem.to_dict()
-    for k in ("k_plus", "k_minus", "damping", "theta_low_deg"):
-        d["design"].pop(k)
-    d["body"].pop("drag_N")
-    d["medium"].pop("depth_scale")
-    d.pop("simulation"); d.pop("name"); d.pop("codesign")
-    return repr(d)
+    key = ("stepper", structure_key(problem), s.newton_tol, s.max_newton_iter)
+    return (cache or DEFAULT).get(key, lambda: Stepper(build_model(problem), s.newton_tol,
+                                                        s.max_newton_iter, block=BLOCK))
 
 
 def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: int | None = None,
-             y0=None, halving: bool = False, p=None) -> SimulationResult:
+             y0=None, halving: bool = False, p=None, cache=None) -> SimulationResult:
     """Simulate ``problem`` from the straight start (or from ``y0`` = (x, q)).
 
     steps_per_cycle, cycles default to the problem's ``simulation`` section. ``halving=True`` runs
     again with twice the steps per cycle and reports the relative change of the figures.
     ``p`` overrides the parameter vector (see :class:`codesign.model.ParamLayout`).
+    cache : where the compiled step functions live (default :data:`codesign.cache.DEFAULT`).
     """
+    from .results import provenance
     t_start = time.perf_counter()
     sim = problem.simulation
     N = steps_per_cycle or sim.steps_per_cycle
@@ -137,8 +134,8 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
         raise ValueError(f"steps_per_cycle: must be an even integer >= 4, got {N}")
     if N != sim.steps_per_cycle:
         problem = problem.replace(**{"simulation.steps_per_cycle": N})
-    stepper = _stepper(problem)
-    model = stepper.model
+    stp = stepper(problem, cache)
+    model = stp.model
     ny = model.ny
     p = params_from_problem(problem) if p is None else np.asarray(p, float)
     T_period = problem.stroke.period_s
@@ -159,11 +156,11 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     recovered: list[int] = []
     max_res = 0.0
     k = 0                                     # steps done
-    B = stepper.block
+    B = stp.block
     failed, r_fast = None, math.nan
     while k < K:
         i0 = np.minimum(np.arange(k, k + B), K - 1)   # past the end: repeat the last step (ignored)
-        ys, vs, res, tq = stepper.fast_block(Y[k], v_last, rate_last,
+        ys, vs, res, tq = stp.fast_block(Y[k], v_last, rate_last,
                                              np.vstack([phi[i0], phi[i0 + 1]]), h, p)
         lim = min(B, K - k)
         good = (res[:lim] <= sim.newton_tol) & np.all(np.isfinite(ys[:lim]), axis=1)
@@ -178,7 +175,7 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
             continue
         # step k+1 missed the tolerance on the fast path: recover it
         r_fast = float(res[n_ok])
-        out = stepper.robust_step(Y[k], v_last * (rates[k] / rate_last), t[k], h, p, stroke,
+        out = stp.robust_step(Y[k], v_last * (rates[k] / rate_last), t[k], h, p, stroke,
                                   max_depth=sim.max_subdivisions)
         if out is None:
             failed = k + 1
@@ -198,7 +195,8 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
                f"{sim.newton_tol:g}")
         nan = math.nan
         return SimulationResult(False, "step_failed", msg, C, N, nan, tuple(), nan, nan,
-                                tuple(recovered), 1, max_res, wall, traj, failed_step=failed)
+                                tuple(recovered), 1, max_res, wall, traj, failed_step=failed,
+                                problem=problem, provenance=provenance())
     xs = Y[::N, 0]
     cyc = tuple(float(d) for d in np.diff(xs))
     msg = (f"{K} steps converged (max residual {max_res:.1e}); "
@@ -206,9 +204,9 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     result = SimulationResult(
         True, "ok", msg, C, N, float(Y[-1, 0] - Y[0, 0]), cyc,
         cyc[2] if len(cyc) >= 3 else math.nan, float(np.mean(TQ[1:] ** 2)),
-        tuple(recovered), 0, max_res, wall, traj)
+        tuple(recovered), 0, max_res, wall, traj, problem=problem, provenance=provenance())
     if halving:
-        fine = simulate(problem, steps_per_cycle=2 * N, cycles=C, y0=y0, p=p)
+        fine = simulate(problem, steps_per_cycle=2 * N, cycles=C, y0=y0, p=p, cache=cache)
         result = _with_halving(result, fine)
     return result
 

@@ -191,13 +191,13 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
     # propulsive force: the medium's x-force on the appendage with the body held (ẋ = 0) along
     # the F_b = 11 N motion; the body moves only while |thrust| exceeds the drag threshold F_b
     from .model import params_from_problem
-    from .simulate import _stepper, simulate
+    from .simulate import simulate, stepper
     pr11 = ref.replace(**{"design.k_minus": 100.0, "body.drag_N": 11.0})
     sim = simulate(pr11, cycles=3)
     if not sim.success:
         raise RuntimeError(f"body-drag: the F_b = 11 N simulation failed: {sim.message}")
     tr = sim.trajectory
-    model = _stepper(pr11).model
+    model = stepper(pr11).model
     p0 = params_from_problem(pr11.replace(**{"body.drag_N": 0.0}))
     thrust = np.full(len(tr.t), np.nan)
     for k in range(1, len(tr.t)):
@@ -244,10 +244,10 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
 def _optimal_design(ref: Problem, quick: bool) -> dict:
     from .fronts import family_problem
     from .nlp import solve
-    pr = family_problem(ref, "joint-wise asymmetric")
+    pr, opts = family_problem(ref, "joint-wise asymmetric")
     if quick:
-        pr = pr.replace(**{"codesign.steps_per_cycle": 200})
-    sol = solve(pr)
+        opts = opts.replace(steps_per_cycle=200)
+    sol = solve(pr, opts)
     return {"k_plus": sol.design_full["k_plus"], "k_minus": sol.design_full["k_minus"],
             "success": sol.success, "status": sol.status, "verified": sol.verified,
             "cycle_displacement_cm": sol.cycle_displacement_cm}
@@ -315,7 +315,7 @@ def media(ref: Problem, quick=False) -> StudyOutput:
 
     from .model import params_from_problem
     from .problem import load_problem
-    from .simulate import _stepper, simulate
+    from .simulate import simulate, stepper
     vis = load_problem(Path(__file__).resolve().parents[1] / "problems" / "viscous.yaml")
     ks = _grid_k(quick)
     rows = run_many([ref.replace(**{"design.k_minus": k}) for k in ks] +
@@ -324,7 +324,7 @@ def media(ref: Problem, quick=False) -> StudyOutput:
     fig, axs = _fig(1, 3, figsize=(15, 4.4))
     for ax, pr, name in ((axs[0], ref, "granular (gRFT)"), (axs[1], vis, "viscous (linear RFT)")):
         res = simulate(pr, cycles=2)
-        model = _stepper(pr).model
+        model = stepper(pr).model
         p = params_from_problem(pr)
         tr = res.trajectory
         N = pr.simulation.steps_per_cycle
@@ -373,11 +373,12 @@ def joint_wise(ref: Problem, quick=False) -> StudyOutput:
     out_rows, sols, des = [], {}, {}
     fig, axs = _fig(1, 3, figsize=(15, 4.3))
     for fam, label in (("joint-wise asymmetric", "asymmetric (8)"), ("symmetric", "symmetric (4)")):
-        pr = family_problem(ref, fam)
+        pr, opts = family_problem(ref, fam)
         if quick:
-            pr = pr.replace(**{"codesign.steps_per_cycle": 200, "simulation.steps_per_cycle": 200})
-        sol = solve(pr)
-        de = evolutionary_baseline(pr, generations=3 if quick else 200,
+            pr = pr.replace(**{"simulation.steps_per_cycle": 200})
+            opts = opts.replace(steps_per_cycle=200)
+        sol = solve(pr, opts)
+        de = evolutionary_baseline(pr, opts.free, generations=3 if quick else 200,
                                    population=8 if quick else None, seed=0)
         sols[label], des[label] = sol, de
         h = sol.history.get("obj", [])

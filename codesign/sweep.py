@@ -1,21 +1,20 @@
 """One-parameter sweeps of the forward simulator (the paper's Fig. 3 style), over all cores.
 
 Each value of the swept field is a separate, independently validated problem
-(``Problem.replace``); the runs go to a process pool (one worker per core) and a progress bar on
-stderr counts them as they finish. A failed simulation stays in the table with ``success = False``
+(``Problem.replace``); the runs go to an executor (default: local processes, one per core; see
+:mod:`codesign.executor`) and a progress bar on stderr counts them as they come back. A failed simulation stays in the table with ``success = False``
 and its message; it is never dropped.
 """
 from __future__ import annotations
 
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 
 import numpy as np
 import yaml
 
+from .executor import local_executor
 from .problem import Problem, ProblemError
 
 
@@ -66,40 +65,39 @@ def parse_values(spec: str) -> list:
     return [int(v) if float(v).is_integer() else v for v in vals]
 
 
-def _run_one(problem: Problem, param: str, value):
+def _run_one(args):
     from .simulate import simulate
+    problem, param, value = args
     res = simulate(problem.replace(**{param: value}))
-    row = {"value": value, **res.summary()}
-    return row
+    return {"value": value, **res.summary()}
 
 
-def _simulate_summary(problem: Problem, cycles=None):
+def _simulate_summary(args):
     from .simulate import simulate
+    problem, cycles = args
     res = simulate(problem, cycles=cycles)
     out = res.summary()
     out["x_t"] = [res.trajectory.t.tolist(), res.trajectory.x.tolist()] if res.success else None
     return out
 
 
-def run_many(problems, label: str = "simulations", workers: int | None = None,
-             progress: bool = True, cycles=None) -> list[dict]:
-    """Simulate each problem (in parallel over the cores); summaries in the input order, each
-    with the body trajectory under ``x_t`` = [t, x]."""
-    problems = list(problems)
-    workers = max(1, min(workers or os.cpu_count() or 1, len(problems)))
-    bar = Progress(len(problems), label) if progress else None
-    rows = [None] * len(problems)
-    if workers == 1:
-        for i, pr in enumerate(problems):
-            rows[i] = _simulate_summary(pr, cycles)
-            bar and bar.advance()
-        return rows
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futs = {pool.submit(_simulate_summary, pr, cycles): i for i, pr in enumerate(problems)}
-        for fut in as_completed(futs):
-            rows[futs[fut]] = fut.result()
-            bar and bar.advance()
+def _map(fn, tasks, label, notes, executor, workers, progress) -> list:
+    """fn over tasks on the executor, in input order, with a progress bar."""
+    bar = Progress(len(tasks), label) if progress else None
+    rows = []
+    with local_executor(executor, workers, tasks=len(tasks)) as ex:
+        for note, row in zip(notes, ex.map(fn, tasks)):
+            rows.append(row)
+            bar and bar.advance(note)
     return rows
+
+
+def run_many(problems, label: str = "simulations", workers: int | None = None,
+             progress: bool = True, cycles=None, executor=None) -> list[dict]:
+    """Simulate each problem (default: in parallel over the cores); summaries in the input
+    order, each with the body trajectory under ``x_t`` = [t, x]."""
+    tasks = [(pr, cycles) for pr in problems]
+    return _map(_simulate_summary, tasks, label, [""] * len(tasks), executor, workers, progress)
 
 
 class Progress:
@@ -127,23 +125,19 @@ class Progress:
 
 
 def sweep(problem: Problem, param: str, values, workers: int | None = None,
-          progress: bool = True) -> SweepResult:
-    """Simulate ``problem`` with ``param`` set to each of ``values`` (validated before any run)."""
+          progress: bool = True, executor=None) -> SweepResult:
+    """Simulate ``problem`` with ``param`` set to each of ``values`` (validated before any run)
+    on ``executor`` (default: local processes, ``workers`` of them, all cores if None)."""
     for v in values:                          # bad values fail here, before anything runs
         problem.replace(**{param: v})
-    workers = max(1, min(workers or os.cpu_count() or 1, len(values)))
     t0 = time.perf_counter()
-    bar = Progress(len(values), f"sweep {param}") if progress else None
-    rows = [None] * len(values)
-    if workers == 1:
-        for i, v in enumerate(values):
-            rows[i] = _run_one(problem, param, v)
-            bar and bar.advance(f"{param}={v}")
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futs = {pool.submit(_run_one, problem, param, v): i for i, v in enumerate(values)}
-            for fut in as_completed(futs):
-                i = futs[fut]
-                rows[i] = fut.result()
-                bar and bar.advance(f"{param}={values[i]}")
-    return SweepResult(param, tuple(values), tuple(rows), time.perf_counter() - t0, workers)
+    n = getattr(executor, "_max_workers", None) if executor is not None else min(
+        workers or _cores(), len(values))
+    rows = _map(_run_one, [(problem, param, v) for v in values], f"sweep {param}",
+                [f"{param}={v}" for v in values], executor, workers, progress)
+    return SweepResult(param, tuple(values), tuple(rows), time.perf_counter() - t0, n or 1)
+
+
+def _cores() -> int:
+    from .executor import cpu_count
+    return cpu_count()

@@ -2,6 +2,7 @@
 import numpy as np
 
 from codesign.baselines import evolutionary_baseline, paper_population
+from codesign.executor import SerialExecutor
 from codesign.simulate import simulate
 
 
@@ -10,9 +11,11 @@ def test_paper_population_rule():
 
 
 def test_reduced_budget_is_seeded_and_reports_its_best(reference):
-    pr = reference.replace(**{"codesign.free": ["design.k_minus"], "simulation.steps_per_cycle": 100})
-    a = evolutionary_baseline(pr, generations=2, population=6, seed=3, workers=1)
-    b = evolutionary_baseline(pr, generations=2, population=6, seed=3, workers=1)
+    pr = reference.replace(**{"simulation.steps_per_cycle": 100})
+    a = evolutionary_baseline(pr, ["design.k_minus"], generations=2, population=6, seed=3,
+                              workers=1)
+    b = evolutionary_baseline(pr, ["design.k_minus"], generations=2, population=6, seed=3,
+                              executor=SerialExecutor())
     assert a.design == b.design and a.nfev == b.nfev == 6 * 3
     assert [h[0] for h in a.history] == [1, 2]
     best = [h[1] for h in a.history]

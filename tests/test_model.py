@@ -1,4 +1,6 @@
 """Closed-form checks of each piece of the symbolic model."""
+from types import SimpleNamespace
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -6,13 +8,15 @@ import pytest
 from codesign.model import build_model, params_from_problem
 from codesign.model import media, springs
 
-G = dict(C_S=0.12, C_F=0.05, gamma0=0.2, z_mid=14.0, height=2.0)
+G = dict(C_S=0.12, C_F=0.05, gamma0=0.2, z_mid_cm=14.0)
+MECH = SimpleNamespace(plate_height_cm=2.0)
 
 
 def granular(v, angle=0.0, eps=1.0):
     t = np.array([np.cos(angle), np.sin(angle)])
     n = np.array([-np.sin(angle), np.cos(angle)])
-    f = media.granular_force(ca.DM(v), ca.DM(t), ca.DM(n), eps=eps, **G)
+    f = media.granular_force(ca.DM(v), ca.DM(t), ca.DM(n), media.Granular(eps_cm_s=eps, **G),
+                             MECH)
     f = np.asarray(ca.evalf(f)).ravel()
     return f, f @ t, f @ n
 
@@ -34,7 +38,7 @@ def test_force_opposes_motion(seed):
 def test_perpendicular_force_at_90_degrees_and_zero_at_0():
     """ψ = 90°: |F_perp| = C_S cos γ0 + C_F per unit depth and plate area (ε ≪ |v|)."""
     _, fpar, fperp = granular([0.0, 1e6], angle=0.0)
-    zh = G["z_mid"] * G["height"]
+    zh = G["z_mid_cm"] * MECH.plate_height_cm
     assert -fperp / zh == pytest.approx(G["C_S"] * np.cos(G["gamma0"]) + G["C_F"], rel=1e-10)
     assert fpar == 0.0
     _, fpar, fperp = granular([1e6, 0.0], angle=0.0)     # ψ = 0: motion along the plate
@@ -44,7 +48,7 @@ def test_perpendicular_force_at_90_degrees_and_zero_at_0():
 
 def test_granular_matches_maladen_closed_form():
     """F_perp = C_S sin β0 + C_F sin ψ with tan β0 = cot γ0 sin ψ; F_par = C_F cos ψ (ε → 0)."""
-    zh = G["z_mid"] * G["height"]
+    zh = G["z_mid_cm"] * MECH.plate_height_cm
     for psi in np.linspace(0.05, np.pi / 2 - 0.05, 7):
         _, fpar, fperp = granular([1e6 * np.cos(psi), 1e6 * np.sin(psi)], eps=1e-9)
         beta0 = np.arctan(np.sin(psi) / np.tan(G["gamma0"]))

@@ -7,8 +7,7 @@ import pytest
 
 from codesign.cli import main
 from codesign.model import params_from_problem
-from codesign.nlp import CycleEquations, DesignSpace, solve
-from codesign.nlp.io import load_solution
+from codesign.nlp import CycleEquations, DesignSpace, SolveOptions, WarmStart, solve
 from codesign.problem import ProblemError
 from codesign.simulate import limit_cycle
 
@@ -17,15 +16,13 @@ from .conftest import PROBLEMS
 REF = str(PROBLEMS / "reference.yaml")
 
 
-@pytest.fixture(scope="module")
-def uniform(reference):
-    return reference.replace(**{"codesign.free": ["design.k_minus"]})
+UNIFORM = SolveOptions(free=("design.k_minus",))
 
 
 @pytest.mark.parametrize("km", [47, 100, 300])
 def test_fixed_design_cycle_equals_simulator_limit_cycle(reference, km):
     pr = reference.replace(**{"design.k_minus": km})
-    space = DesignSpace.from_problem(pr, free=())
+    space = DesignSpace.from_problem(pr, SolveOptions())
     eq = CycleEquations(pr, space, 400)
     lc = limit_cycle(pr, steps_per_cycle=400, tol=1e-10)
     assert lc.converged
@@ -41,7 +38,7 @@ def test_fixed_design_cycle_equals_simulator_limit_cycle(reference, km):
 def test_adjoint_gradient_matches_finite_differences(reference):
     pr = reference.replace(**{"design.k_minus": [100, 60, 40, 20],
                               "design.k_plus": [700, 500, 300, 100]})
-    space = DesignSpace.from_problem(pr, free=("design.k_minus", "design.k_plus"))
+    space = DesignSpace.from_problem(pr, SolveOptions(free=("design.k_minus", "design.k_plus")))
     eq = CycleEquations(pr, space, 200)
     d = space.start(pr)
     lc = limit_cycle(pr, steps_per_cycle=200, tol=1e-10)
@@ -60,8 +57,9 @@ def test_adjoint_gradient_matches_finite_differences(reference):
             assert grad[i, j] == pytest.approx(fd[i], rel=1e-5, abs=1e-6 * abs(F[i]))
 
 
-def test_uniform_optimum_agrees_with_fine_simulation_sweep(uniform):
-    sol = solve(uniform)
+def test_uniform_optimum_agrees_with_fine_simulation_sweep(reference):
+    uniform = reference
+    sol = solve(reference, UNIFORM)
     assert sol.status == "Solve_Succeeded" and sol.verified and sol.success
     k_opt = sol.design["k_minus"]
     ks = np.arange(80.0, 105.01, 0.5)
@@ -73,9 +71,9 @@ def test_uniform_optimum_agrees_with_fine_simulation_sweep(uniform):
     assert sol.cycle_displacement_cm - max(sweep) < 1e-3    # and the sweep nearly reaches it
 
 
-def test_non_converged_solve_is_reported_not_returned_as_success(uniform):
-    pr = uniform.replace(**{"codesign.ipopt": {"max_iter": 1}, "design.k_minus": 400})
-    sol = solve(pr)
+def test_non_converged_solve_is_reported_not_returned_as_success(reference):
+    pr = reference.replace(**{"design.k_minus": 400})
+    sol = solve(pr, UNIFORM.replace(ipopt={"max_iter": 1}))
     assert not sol.success
     assert sol.status != "Solve_Succeeded"
     assert sol.status in sol.message and "not an optimum" in sol.message
@@ -85,13 +83,19 @@ def test_design_space_errors(reference):
     sym = reference.replace(**{"design.spring": "symmetric", "design.k_plus": 100,
                                "design.k_minus": 100})
     with pytest.raises(ProblemError, match=r"free design\.k_plus \(k_minus follows it\)"):
-        DesignSpace.from_problem(sym, free=("design.k_minus",))
-    with pytest.raises(ProblemError, match=r"only a hard_stop joint has a θ_low"):
-        DesignSpace.from_problem(reference, free=("design.theta_low_deg",))
+        DesignSpace.from_problem(sym, SolveOptions(free=("design.k_minus",)))
+    with pytest.raises(ProblemError, match=r"design\.spring asymmetric can free only design\.k_plus, "
+                                           r"design\.k_minus, design\.damping"):
+        DesignSpace.from_problem(reference, SolveOptions(free=("design.theta_low_deg",)))
     with pytest.raises(ProblemError, match=r"codesign\.free\[0\]: must be one of"):
-        reference.replace(**{"codesign.free": ["design.stiffness"]})
+        SolveOptions(free=["design.stiffness"])
     with pytest.raises(ProblemError, match=r"codesign\.bounds\.design\.k_minus\[1\]"):
-        reference.replace(**{"codesign.bounds": {"design.k_minus": [0, 900]}})
+        SolveOptions(bounds={"design.k_minus": [0, 900]})
+    with pytest.raises(ProblemError, match=r"codesign\.objective: must be one of max_displacement, "
+                                           r"min_torque_cost, "):
+        SolveOptions(objective="fastest")
+    with pytest.raises(ProblemError, match=r"codesign\.free: solver settings are not part"):
+        reference.replace(**{"codesign.free": ["design.k_minus"]})
 
 
 def test_per_joint_free_field_and_scaling(reference):
@@ -116,8 +120,8 @@ def test_solve_cli_json_solution_and_warm_start(tmp_path, capsys):
     assert len(s["design_full"]["k_plus"]) == 4 and len(s["design_full"]["k_minus"]) == 4
     assert {"cycle.csv", "solution.json", "solution.npz", "solve.png"} <= {
         p.name for p in out.iterdir()}
-    warm = load_solution(out)
-    assert warm["space_names"] == ["k_minus"]
+    warm = WarmStart.load(out)
+    assert warm.space_names == ("k_minus",) and warm.steps_per_cycle == 400
     rc = main(["solve", REF, "--free", "design.k_minus", "--set", "body.drag_N=2",
                "--warm-start", str(out / "solution.npz"), "--json", "--out", str(tmp_path / "w")])
     assert rc == 0
@@ -162,16 +166,16 @@ def test_exported_residual_matches_in_memory(reference, tmp_path, capsys):
 def test_symmetric_family_frees_one_stiffness_per_joint(reference):
     sym = reference.replace(**{"design.spring": "symmetric", "design.k_plus": [100.0] * 4,
                                "design.k_minus": [100.0] * 4})
-    space = DesignSpace.from_problem(sym, free=("design.k_plus",))
+    space = DesignSpace.from_problem(sym, SolveOptions(free=("design.k_plus",)))
     d = space.scaled([50.0, 60.0, 70.0, 80.0])
     ov = space.overrides(d)
     assert ov["design.k_minus"] == ov["design.k_plus"] == [50.0, 60.0, 70.0, 80.0]
     assert sym.replace(**ov).joint_values("k_minus") == (50.0, 60.0, 70.0, 80.0)
 
 
-def test_changed_bounds_do_not_reuse_a_stale_solver(uniform):
-    a = solve(uniform)
-    b = solve(uniform.replace(**{"codesign.bounds": {"design.k_minus": [0, 80]}}))
+def test_changed_bounds_do_not_reuse_a_stale_solver(reference):
+    a = solve(reference, UNIFORM)
+    b = solve(reference, UNIFORM.replace(bounds={"design.k_minus": [0, 80]}))
     assert a.success and b.success
     assert a.design["k_minus"] == pytest.approx(92.48, abs=0.05)
     assert b.design["k_minus"] == pytest.approx(80.0, abs=1e-3)     # the new upper bound is active

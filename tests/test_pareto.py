@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from codesign.nlp import SolveOptions
 from codesign.pareto import non_dominated, pareto_front
 
 
@@ -38,9 +39,8 @@ def test_non_dominated_random_against_brute_force():
 
 
 def test_small_front_is_monotone(reference):
-    pr = reference.replace(**{"codesign.free": ["design.k_minus"],
-                              "codesign.steps_per_cycle": 200})
-    front = pareto_front(pr, points=5)
+    opts = SolveOptions(free=("design.k_minus",), steps_per_cycle=200)
+    front = pareto_front(reference, opts, points=5)
     dx, t2, ok, nd = front.arrays()
     assert ok.sum() >= 3, [(p.status, p.verified, p.message) for p in front.points]
     budgets = [p for p in front.points if p.success and p.verified]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from codesign.model import params_from_problem
-from codesign.simulate import _stepper, simulate
+from codesign.simulate import simulate, stepper
 
 
 def test_symmetric_springs_give_zero_steady_displacement(reference):
@@ -48,7 +48,7 @@ def test_figures_of_merit_are_consistent(reference):
     assert res.torque_cost_N2cm2 == pytest.approx(np.mean(tr.torque[1:] ** 2), rel=1e-12)
     assert res.max_residual <= reference.simulation.newton_tol
     # every accepted step satisfies the implicit-Euler equations (re-evaluated here)
-    m = _stepper(reference).model
+    m = stepper(reference).model
     p = params_from_problem(reference)
     h = tr.t[1] - tr.t[0]
     for k in range(0, len(tr.t) - 1, 97):
@@ -66,7 +66,7 @@ def test_unrecoverable_step_is_reported_not_accepted(reference):
 
 
 def test_compiled_block_equals_interpreted(reference):
-    st = _stepper(reference)
+    st = stepper(reference)
     p = params_from_problem(reference)
     phi = np.linspace(0, 1.0, st.block + 1)
     args = (np.r_[np.zeros(5), np.zeros(5), 5.4], np.vstack([phi[:-1], phi[1:]]),

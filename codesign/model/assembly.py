@@ -21,12 +21,15 @@ NLP both call these same functions.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
-from ..problem import Problem
 from . import kinematics, media, springs
+
+if TYPE_CHECKING:                        # problem.py imports the registries of this package
+    from ..problem import Problem
 
 
 @dataclass(frozen=True)
@@ -126,36 +129,21 @@ def build_model(problem: Problem) -> Model:
     g = ca.vertcat(x, phi, q)                 # generalised coordinates
     gd = ca.vertcat(yd[0], phid, yd[1:])
 
-    if med.law == "granular":
-        gp = med.granular
-
-        def law(v, t, nn):
-            return media.granular_force(v, t, nn, C_S=gp.C_S, C_F=gp.C_F, gamma0=gp.gamma0,
-                                        z_mid=gp.z_mid_cm, height=mech.plate_height_cm,
-                                        eps=gp.eps_cm_s)
-    else:
-        vp = med.viscous
-
-        def law(v, t, nn):
-            return media.viscous_force(v, t, nn, C_par=vp.C_par, C_perp=vp.C_perp)
+    law = media.LAWS[med.law]                 # validated on load: a registered name
+    coefficients = med.coefficients
 
     Q = ca.SX.zeros(2 + m)
     rs, fs = [], []
     for r, t, nn, wds in kinematics.quadrature_points(x, phi, q, mech.link_length_cm):
         Jr = ca.jacobian(r, g)                # (2, 2+m)
         v = ca.mtimes(Jr, gd)
-        f = law(v, t, nn)
+        f = law.force(v, t, nn, coefficients, mech)
         Q += wds * ca.mtimes(Jr.T, f)
         rs.append(r)
         fs.append(P["depth_scale"] * f)
     Q = P["depth_scale"] * Q
 
-    if des.spring == "hard_stop":
-        tau = springs.hard_stop_torque(q, P["theta_low"], des.k_stop, des.smoothing_rad)
-    elif des.spring == "symmetric":              # k_minus follows k_plus: one stiffness per joint
-        tau = springs.asymmetric_torque(q, P["k_plus"], P["k_plus"], des.smoothing_rad)
-    else:
-        tau = springs.asymmetric_torque(q, P["k_plus"], P["k_minus"], des.smoothing_rad)
+    tau = springs.SPRINGS[des.spring].torque(q, P, des)
     tau = tau + springs.damper_torque(yd[1:], P["damping"])
     eb = problem.body.drag_smoothing_cm_s
     f_body = -P["drag_N"] * yd[0] / ca.sqrt(yd[0] ** 2 + eb ** 2)
@@ -185,3 +173,16 @@ def build_model(problem: Problem) -> Model:
                                  names, ["r", "f"])
     return Model(n, layout, residual, torque, step_residual, step_jacobian, joints,
                  element_forces)
+
+
+def structure_key(problem: "Problem") -> str:
+    """Everything that shapes the symbolic model (not the numeric design carried by p): the key
+    under which built functions are cached (:mod:`codesign.cache`)."""
+    d = problem.to_dict()
+    for k in ("k_plus", "k_minus", "damping", "theta_low_deg"):
+        d["design"].pop(k)
+    d["body"].pop("drag_N")
+    d["medium"].pop("depth_scale")
+    d.pop("simulation")
+    d.pop("name")
+    return repr(d)

@@ -1,15 +1,24 @@
-"""Joint torques of the passive joints (generalised forces on q, [N·cm]).
+"""Joint torques of the passive joints (generalised forces on q, [N·cm]), one registry entry per
+spring type.
 
 Smoothed ramp sp(a) = ½(a + √(a² + δ²) − δ): sp(0) = 0, sp(a) → max(a, 0) as δ → 0.
 
-- asymmetric linear spring: τ(q) = −(k− q + (k+ − k−) sp(q)); k+ acts for q > 0 (power-stroke
-  bending), k− for q < 0 (recovery folding). Symmetric: k+ = k−.
-- hard stop (the prior design): free for θ_low ≤ q ≤ 0, stiff K_stop outside:
+- ``asymmetric`` linear spring: τ(q) = −(k− q + (k+ − k−) sp(q)); k+ acts for q > 0 (power-stroke
+  bending), k− for q < 0 (recovery folding).
+- ``symmetric``: the same with k− = k+ (one stiffness per joint; k_minus follows k_plus).
+- ``hard_stop`` (the prior design): free for θ_low ≤ q ≤ 0, stiff K_stop outside:
   τ(q) = −K_stop sp(q) + K_stop sp(θ_low − q).
-- damper: −c q̇.
-Source: MODEL.md (the paper's Fig. 3a–c).
+- damper on every joint: −c q̇.
+Source: docs/MODEL.md (the paper's Fig. 3a–c).
+
+Adding a spring type: a torque function ``torque(q, P, design)`` over the parameter blocks ``P``
+(see :class:`codesign.model.ParamLayout`) and one :func:`register` call naming the design fields
+the co-design may free for it. Nothing else changes.
 """
 from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
 
 import casadi as ca
 
@@ -29,3 +38,42 @@ def hard_stop_torque(q, theta_low, k_stop, delta):
 
 def damper_torque(qdot, c):
     return -c * qdot
+
+
+@dataclass(frozen=True)
+class SpringType:
+    """A registered spring type.
+
+    torque(q, P, design) -> τ (m,) [N·cm] with P the parameter blocks (k_plus, k_minus, damping,
+    theta_low) as CasADi symbols; free_fields: the design fields the co-design may free;
+    tied: fields that follow another ({"design.k_minus": "design.k_plus"} for symmetric)."""
+    name: str
+    torque: Callable
+    free_fields: tuple
+    tied: dict = field(default_factory=dict)
+    doc: str = ""
+
+
+SPRINGS: dict[str, SpringType] = {}
+
+
+def register(spring: SpringType) -> SpringType:
+    SPRINGS[spring.name] = spring
+    return spring
+
+
+register(SpringType(
+    "asymmetric",
+    lambda q, P, d: asymmetric_torque(q, P["k_plus"], P["k_minus"], d.smoothing_rad),
+    ("design.k_plus", "design.k_minus", "design.damping"),
+    doc="k+ for power-stroke bending, k− for recovery folding"))
+register(SpringType(
+    "symmetric",
+    lambda q, P, d: asymmetric_torque(q, P["k_plus"], P["k_plus"], d.smoothing_rad),
+    ("design.k_plus", "design.damping"), tied={"design.k_minus": "design.k_plus"},
+    doc="one stiffness per joint (k− = k+)"))
+register(SpringType(
+    "hard_stop",
+    lambda q, P, d: hard_stop_torque(q, P["theta_low"], d.k_stop, d.smoothing_rad),
+    ("design.theta_low_deg", "design.damping"),
+    doc="free for θ_low ≤ q ≤ 0, a stiff stop K_stop outside"))

@@ -29,9 +29,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ..cache import DEFAULT
 from ..compile import compiled
-from ..model import build_model, stroke_grid
-from ..problem import Problem
+from ..model import build_model, stroke_grid, structure_key
 from .design import DesignSpace
 
 
@@ -65,12 +65,12 @@ class CycleLayout:
         return np.concatenate([np.asarray(Y).ravel(), np.asarray(Vs).ravel()])
 
 
-class CycleEquations:
-    """Periodic-cycle equations of a problem on N steps per cycle, for a design space."""
+class _CycleFunctions:
+    """The compiled step functions of one structure (problem structure, grid, design-space
+    shape); built once per :class:`codesign.cache.Cache` key, shared by CycleEquations."""
 
-    def __init__(self, problem: Problem, space: DesignSpace, N: int | None = None):
-        self.problem, self.space = problem, space
-        self.N = N = int(N or problem.codesign.steps_per_cycle)
+    def __init__(self, problem, space: DesignSpace, N: int):
+        self.N = N
         self.model = model = build_model(problem)
         ny, m = model.ny, model.ny - 1
         self.layout = CycleLayout(ny, N)
@@ -99,7 +99,9 @@ class CycleEquations:
         dp_dd = ca.DM(self.dp_dd)
         jac = [ca.jacobian(g, a) for a in (yp, y, vs)] + [ca.mtimes(ca.jacobian(g, p), dp_dd)] + [
             ca.jacobian(T, a) for a in (y, vs)] + [ca.mtimes(ca.jacobian(T, p), dp_dd)]
-        self.step_jac = ca.Function("cycle_step_jac", ins, [g, T] + jac)
+        # dense outputs: the blocks are scattered into the sparse Jacobian by position, and a
+        # dense DM converts to numpy in one copy (a sparse one element by element)
+        self.step_jac = ca.Function("cycle_step_jac", ins, [g, T] + [ca.densify(j) for j in jac])
         # second derivatives of ℓ_k = c T_k² / N − λ_kᵀ g_k in z_k = (yp, y, vs, d), for the
         # exact reduced Hessian (p is affine in d, so ∂²/∂d² = dp_ddᵀ ∂²/∂p² dp_dd)
         nd = space.size
@@ -155,6 +157,21 @@ class CycleEquations:
         cv = [1.0] + [1.0] * m + [-1.0] * m
         self._cr, self._cc, self._cv = np.array(cr), np.array(cc), np.array(cv)
 
+
+
+class CycleEquations:
+    """Periodic-cycle equations of a problem on N steps per cycle, for a design space.
+
+    The compiled functions come from ``cache`` (default :data:`codesign.cache.DEFAULT`), keyed by
+    structure; this object adds the numeric part (the design space's fixed parameters)."""
+
+    def __init__(self, problem, space: DesignSpace, N: int, cache=None):
+        self.problem, self.space = problem, space
+        key = ("cycle", structure_key(problem), int(N), space.S.tobytes(),
+               space.to_p_units.tobytes(), (space.hi - space.lo).tobytes())
+        fns = (cache or DEFAULT).get(key, lambda: _CycleFunctions(problem, space, int(N)))
+        self.__dict__.update(vars(fns))
+
     def _args(self, w, p):
         L = self.layout
         Y, Vs = L.Y(w), L.Vs(w)
@@ -165,7 +182,7 @@ class CycleEquations:
     def residual(self, w, d):
         """C(w, d) (n_eq,) and the torques T_k (N,)."""
         G, T = self._map(*self._args(w, self.space.p_of(d)))
-        G, T = np.asarray(G), np.asarray(T).ravel()
+        G, T = G.full(), T.full().ravel()
         L = self.layout
         Y = L.Y(w)
         C = np.concatenate([[Y[0, 0]], G.T.ravel(), Y[-1, 1:] - Y[0, 1:]])
@@ -181,7 +198,7 @@ class CycleEquations:
         return self._last
 
     def _jacobian(self, w, d):
-        out = [np.asarray(a) for a in self._map_jac(*self._args(w, self.space.p_of(d)))]
+        out = [a.full() for a in self._map_jac(*self._args(w, self.space.p_of(d)))]
         G, T, Jyp, Jy, Jvs, Jd_steps, Ty, Tvs, Td = out
         ny, N = self.layout.ny, self.N
         blocks = [B.reshape(2 * ny, N, ny).transpose(1, 0, 2).ravel() for B in (Jyp, Jy, Jvs)]
@@ -273,7 +290,7 @@ class CycleEquations:
         nz = 3 * ny + nd
         for i, c in enumerate((0.0, 1.0)):          # Δx is linear in w; ⟨T²⟩ carries c = 1
             lam_steps = lam[i, 1:1 + 2 * ny * N].reshape(N, 2 * ny).T
-            H = np.asarray(self._map_hess(*args, lam_steps, c))      # (nz, N·nz)
+            H = self._map_hess(*args, lam_steps, c).full()           # (nz, N·nz)
             data = H.reshape(nz, N, nz).transpose(1, 0, 2).ravel()
             Hs = sp.csr_matrix((data, (self._hr, self._hc)), shape=(L.size + nd, L.size + nd))
             M = Z.T @ (Hs @ Z)

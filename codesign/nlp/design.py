@@ -16,10 +16,26 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import ParamLayout, params_from_problem
-from ..problem import Problem, ProblemError
+from ..model.springs import SPRINGS
+from ..validate import ProblemError
 
-_BLOCK = {"design.k_plus": "k_plus", "design.k_minus": "k_minus", "design.damping": "damping",
-          "design.theta_low_deg": "theta_low"}
+
+@dataclass(frozen=True)
+class FreeField:
+    """A design field the co-design may choose: the parameter block it sets, its unit, the
+    factor from the field's unit to the model's (deg → rad) and its default bounds."""
+    block: str
+    unit: str
+    to_p_units: float
+    default_bounds: tuple
+
+
+FREE_FIELDS = {
+    "design.k_plus": FreeField("k_plus", "N·cm/rad", 1.0, (0.0, 700.0)),
+    "design.k_minus": FreeField("k_minus", "N·cm/rad", 1.0, (0.0, 700.0)),
+    "design.damping": FreeField("damping", "N·cm·s/rad", 1.0, (0.0, 1.0)),
+    "design.theta_low_deg": FreeField("theta_low", "deg", np.pi / 180, (-90.0, 0.0)),
+}
 
 
 @dataclass(frozen=True)
@@ -33,53 +49,46 @@ class DesignSpace:
     to_p_units: np.ndarray  # (nd,): deg → rad for θ_low, 1 otherwise
     p_fixed: np.ndarray
     uniform: tuple          # per free field: True when one value sets every joint
-    symmetric: bool = False  # symmetric spring: k_minus follows k_plus
+    tied: dict = None        # fields that follow another ({"design.k_minus": "design.k_plus"})
 
     @property
     def size(self) -> int:
         return len(self.names)
 
     @staticmethod
-    def from_problem(problem: Problem, free=None) -> "DesignSpace":
-        free = tuple(problem.codesign.free if free is None else free)
+    def from_problem(problem, options=None, free=None) -> "DesignSpace":
+        """The design space of ``problem`` for ``options.free`` (or ``free``) within
+        ``options.bounds``; a field the problem's spring type cannot free is an error."""
+        from .options import SolveOptions
+        options = options or SolveOptions()
+        free = tuple(options.free if free is None else free)
         m = problem.mechanism.passive_joints
         layout = ParamLayout(m)
         p = params_from_problem(problem)
-        spring = problem.design.spring
+        spring = SPRINGS[problem.design.spring]
         names, fields, lo, hi, cols, conv, uniform = [], [], [], [], [], [], []
         for f in free:
-            block = _BLOCK.get(f)
-            if block is None:
-                raise ProblemError(f"--free {f}: must be one of {', '.join(_BLOCK)}")
-            if spring == "symmetric" and f == "design.k_minus":
-                raise ProblemError("--free design.k_minus: a symmetric spring has one stiffness "
-                                   "per joint; free design.k_plus (k_minus follows it)")
-            if spring == "hard_stop" and f in ("design.k_plus", "design.k_minus"):
-                raise ProblemError(f"--free {f}: a hard_stop joint has no spring stiffness; "
-                                   f"free design.theta_low_deg")
-            if spring != "hard_stop" and f == "design.theta_low_deg":
-                raise ProblemError(f"--free {f}: only a hard_stop joint has a θ_low, got spring "
-                                   f"{spring!r}")
-            b_lo, b_hi = problem.codesign.bounds[f]
-            sl = layout.slice(block)
-            scale = np.pi / 180 if block == "theta_low" else 1.0
+            _check_free(f, spring)
+            spec = FREE_FIELDS[f]
+            b_lo, b_hi = options.bounds[f]
+            sl = layout.slice(spec.block)
             is_uniform = not isinstance(getattr(problem.design, f.split(".")[1]), tuple)
             uniform.append(is_uniform)
             groups = [list(range(sl.start, sl.stop))] if is_uniform else [[j] for j in
                                                                           range(sl.start, sl.stop)]
             for gi, g in enumerate(groups):
-                names.append(block if is_uniform else f"{block}[{gi}]")
+                names.append(spec.block if is_uniform else f"{spec.block}[{gi}]")
                 fields.append(f)
                 lo.append(b_lo)
                 hi.append(b_hi)
                 col = np.zeros(layout.size)
                 col[g] = 1.0
                 cols.append(col)
-                conv.append(scale)
+                conv.append(spec.to_p_units)
                 p[g] = 0.0
         S = np.column_stack(cols) if cols else np.zeros((layout.size, 0))
         return DesignSpace(tuple(names), tuple(fields), np.array(lo, float), np.array(hi, float),
-                           S, np.array(conv, float), p, tuple(uniform), spring == "symmetric")
+                           S, np.array(conv, float), p, tuple(uniform), dict(spring.tied))
 
     # --- maps --------------------------------------------------------------------------
     def value(self, d):
@@ -115,9 +124,22 @@ class DesignSpace:
                 out.setdefault(f, []).append(float(v))
             else:
                 out[f] = float(v)
-        if self.symmetric and "design.k_plus" in out:
-            out["design.k_minus"] = out["design.k_plus"]
+        for follower, leader in (self.tied or {}).items():
+            if leader in out:
+                out[follower] = out[leader]
         return out
 
     def as_dict(self, d) -> dict:
         return {n: float(v) for n, v in zip(self.names, self.value(d))}
+
+
+def _check_free(f: str, spring) -> None:
+    """A one-line error when the spring type cannot free field ``f``."""
+    if f not in FREE_FIELDS:
+        raise ProblemError(f"--free {f}: must be one of {', '.join(FREE_FIELDS)}")
+    if f in spring.tied:
+        raise ProblemError(f"--free {f}: a {spring.name} spring ties it to {spring.tied[f]}; "
+                           f"free {spring.tied[f]} ({f.split('.')[1]} follows it)")
+    if f not in spring.free_fields:
+        allowed = ", ".join(spring.free_fields)
+        raise ProblemError(f"--free {f}: design.spring {spring.name} can free only {allowed}")

@@ -1,0 +1,61 @@
+"""Where independent batches run: an ``executor`` is any object with ``map(fn, iterable)`` that
+returns the results in input order (``concurrent.futures`` executors, :class:`SerialExecutor`, or
+a Dask client adapter). Sweeps, multistart starts and the evolutionary baselines take
+``executor=``; tasks are module-level functions with picklable arguments, so any of these can
+run them.
+
+Default (``executor=None``): local worker processes, one per core (:func:`local_executor`); a
+worker builds the model functions once per structure and keeps them (``codesign.cache``).
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+from concurrent.futures import ProcessPoolExecutor
+from typing import Callable, Iterable, Iterator
+
+
+class SerialExecutor:
+    """Runs every task in this process, in order (for tests, debugging and tiny batches)."""
+
+    def map(self, fn: Callable, *iterables: Iterable) -> Iterator:
+        return map(fn, *iterables)
+
+    def shutdown(self, wait: bool = True) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+def cpu_count() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:                   # not on Linux
+        return os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def local_executor(executor=None, workers: int | None = None, tasks: int | None = None):
+    """Yield ``executor`` if given (the caller owns it); otherwise a process pool of ``workers``
+    (default: all cores, at most ``tasks``) that is shut down on exit, or a
+    :class:`SerialExecutor` when one worker suffices."""
+    if executor is not None:
+        yield executor
+        return
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers: must be >= 1, got {workers}")
+    n = workers or cpu_count()
+    if tasks is not None:
+        n = max(1, min(n, tasks))
+    if n == 1:
+        yield SerialExecutor()
+        return
+    pool = ProcessPoolExecutor(max_workers=n)
+    try:
+        yield pool
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)

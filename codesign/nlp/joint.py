@@ -1,0 +1,161 @@
+"""The simultaneous (joint) NLP over the cycle and the design, solved by IPOPT.
+
+Variables, a named layout (:class:`JointLayout`): the cycle's states Y (ny × (N+1)), scaled
+velocities Vs (ny × N), the scaled design d (nd), and — when the objective needs it
+(:meth:`codesign.nlp.objectives.Objective.needs_torque_sum`) — a running sum S (N) of T_k²/N.
+Constraints: the cycle equations C(w, d) = 0 of :mod:`codesign.nlp.cycle` (the same CasADi step
+function the simulator's residual is built from), S_k − S_{k−1} − T_k²/N = 0 (S_0 = 0) when S is
+carried, and the objective's inequality g(Δx, ⟨T²⟩) ≤ bound. Bounds: d ∈ [0, 1], the cycle's
+|Vs| and |q| bounds of :class:`CycleEquations` (they keep trial points out of the saturated regime).
+
+It is started from the feasible-path optimum with multipliers from the adjoints, so IPOPT's KKT
+test on the full problem is the last word. With c = ∇_F(f + μ g) at the optimum (F the figures,
+λ_i the adjoint of F_i, μ the constraint multiplier):
+
+    cycle rows: −Σ_i c_i λ_i,   running-sum rows: −c_1,   design bounds: −Σ_i c_i dF_i/dd.
+
+(A dense ⟨T²⟩ row made CasADi's forward-mode Jacobian colour every column: 27 s per
+evaluation, measured; the running sum keeps every row sparse.)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..model.assembly import structure_key
+from .cycle import CycleEquations
+
+
+@dataclass(frozen=True)
+class JointLayout:
+    """Blocks of the joint NLP's variable vector x = (vec Y, vec Vs, d[, S])."""
+    ny: int
+    N: int
+    nd: int
+    running_sum: bool
+
+    @property
+    def blocks(self) -> dict:
+        sizes = {"Y": self.ny * (self.N + 1), "Vs": self.ny * self.N, "d": self.nd}
+        if self.running_sum:
+            sizes["S"] = self.N
+        out, i = {}, 0
+        for name, n in sizes.items():
+            out[name] = slice(i, i + n)
+            i += n
+        return out
+
+    @property
+    def size(self) -> int:
+        return list(self.blocks.values())[-1].stop
+
+    def get(self, x, name):
+        return x[self.blocks[name]]
+
+
+@dataclass
+class JointNLP:
+    """A built IPOPT solver of the joint NLP with its bounds (one per problem structure)."""
+    solver: ca.Function
+    layout: JointLayout
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    n_cycle_rows: int
+
+
+def joint_key(eq: CycleEquations, problem, objective, ipopt_opts: dict):
+    s = eq.space
+    return ("joint", structure_key(problem), s.names, s.fields, s.S.tobytes(), s.lo.tobytes(),
+            s.hi.tobytes(), s.to_p_units.tobytes(), eq.N, objective.name,
+            repr(sorted(ipopt_opts.items())))
+
+
+def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
+    """The joint NLP as an IPOPT solver over MX (construction ~0.5 s; an SX expansion with the
+    exact Hessian took 12 s). Parameters P = (p_fixed, figure scales (2), bound), so one solver
+    serves every numeric variant of the problem (drag, depth, budget)."""
+    N, ny, nd = eq.N, eq.layout.ny, eq.space.size
+    npar = eq.model.layout.size
+    lay = JointLayout(ny, N, nd, objective.needs_torque_sum())
+    X = ca.MX.sym("x", lay.size)
+    Y = ca.reshape(lay.get(X, "Y"), ny, N + 1)
+    Vs = ca.reshape(lay.get(X, "Vs"), ny, N)
+    D = lay.get(X, "d")
+    Par = ca.MX.sym("par", npar + 3)
+    p_fixed, scales, bound = Par[:npar], Par[npar:npar + 2], Par[npar + 2]
+    val = ca.DM(eq.space.lo) + ca.DM(eq.space.hi - eq.space.lo) * D
+    P = p_fixed + ca.mtimes(ca.DM(eq.space.S), ca.DM(eq.space.to_p_units) * val)
+    G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N),
+                          ca.DM(eq.phi[1:]).T, ca.DM(eq.rates).T)
+    rows = [ca.vertcat(Y[0, 0], ca.vec(G), Y[1:, N] - Y[1:, 0])]
+    if lay.running_sum:
+        S = lay.get(X, "S")
+        rows.append(S - ca.vertcat(0, S[:-1]) - (T ** 2).T / N)
+        F = ca.vertcat(Y[0, N], S[-1])
+    else:
+        F = ca.vertcat(Y[0, N], ca.sumsqr(T) / N)
+    if objective.constrained:
+        rows.append(objective.constraint(F, scales) - bound)
+    nlp = {"x": X, "p": Par, "f": objective.cost(F, scales), "g": ca.vertcat(*rows)}
+    warm = {k: 1e-9 for k in ("warm_start_bound_push", "warm_start_bound_frac",
+                              "warm_start_slack_bound_push", "warm_start_slack_bound_frac",
+                              "warm_start_mult_bound_push")}
+    opts = {"print_time": False,
+            "ipopt": {"tol": 1e-8, "max_iter": 300, "print_level": 0, "sb": "yes",
+                      "mu_init": 1e-6, "warm_start_init_point": "yes", **warm, **ipopt_opts}}
+    solver = ca.nlpsol("cycle_nlp", "ipopt", nlp, opts)
+    lbx, ubx = _variable_bounds(eq, lay)
+    n_eq = eq.n_eq + (N if lay.running_sum else 0)
+    lbg = np.r_[np.zeros(n_eq), [-np.inf] * objective.constrained]
+    ubg = np.zeros(n_eq + objective.constrained)
+    return JointNLP(solver, lay, lbx, ubx, lbg, ubg, eq.n_eq)
+
+
+def _variable_bounds(eq: CycleEquations, lay: JointLayout):
+    N, ny = eq.N, eq.layout.ny
+    lbx, ubx = np.full(lay.size, -np.inf), np.full(lay.size, np.inf)
+    qmask = np.tile(np.r_[False, np.ones(ny - 1, bool)], N + 1)
+    yl, yu = np.full(qmask.size, -np.inf), np.full(qmask.size, np.inf)
+    yl[qmask], yu[qmask] = -eq.q_bound, eq.q_bound
+    b = lay.blocks
+    lbx[b["Y"]], ubx[b["Y"]] = yl, yu
+    vb = np.tile(eq.vs_bound, N)
+    lbx[b["Vs"]], ubx[b["Vs"]] = -vb, vb
+    lbx[b["d"]], ubx[b["d"]] = 0.0, 1.0
+    return lbx, ubx
+
+
+def initial_multipliers(nlp: JointNLP, eq: CycleEquations, c, lam, grad, mu):
+    """(lam_g0, lam_x0) of the joint NLP from the feasible path's adjoints (module docstring)."""
+    lay = nlp.layout
+    lam_g = np.zeros(nlp.lbg.size)
+    lam_g[:nlp.n_cycle_rows] = -(c @ lam)
+    if lay.running_sum:
+        lam_g[nlp.n_cycle_rows:nlp.n_cycle_rows + eq.N] = -c[1]
+    if mu is not None and len(mu):
+        lam_g[-1] = float(mu[0])
+    lam_x = np.zeros(lay.size)
+    lam_x[lay.blocks["d"]] = -(c @ grad)
+    return lam_g, lam_x
+
+
+def solve_joint(nlp: JointNLP, eq: CycleEquations, w, d, scales, bound, lam_g0, lam_x0):
+    """IPOPT on the joint NLP from (w, d) with multipliers; returns w, d, stats, lam_g, lam_x."""
+    lay = nlp.layout
+    x0 = np.zeros(lay.size)
+    b = lay.blocks
+    x0[:eq.layout.size] = w                  # Y then Vs, as in the cycle layout
+    x0[b["d"]] = d
+    if lay.running_sum:
+        T = eq.residual(w, d)[1]
+        x0[b["S"]] = np.cumsum(T ** 2) / eq.N
+    par = np.r_[eq.space.p_fixed, scales, bound if bound is not None else 0.0]
+    sol = nlp.solver(x0=x0, p=par, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg,
+                     lam_g0=lam_g0, lam_x0=lam_x0)
+    x = sol["x"].full().ravel()
+    return (x[:eq.layout.size], np.clip(x[b["d"]], 0, 1), nlp.solver.stats(),
+            sol["lam_g"].full().ravel(), sol["lam_x"].full().ravel())

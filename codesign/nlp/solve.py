@@ -1,0 +1,240 @@
+"""Co-design of one periodic cycle: the façade :func:`solve`.
+
+Stages (each in its own module): the design space (:mod:`.design`) and the cycle equations
+(:mod:`.cycle`); for each start, the feasible-path IPOPT over the design (:mod:`.feasible_path`);
+the best start polished by the joint NLP over cycle and design (:mod:`.joint`), whose IPOPT
+status is the status reported; re-simulation (:mod:`.verify`). The objective is a registry entry
+(:mod:`.objectives`) and the settings a frozen :class:`SolveOptions` (:mod:`.options`).
+
+What diverges, and why this shape (measured on the reference problem, N = 400): a single
+full-space IPOPT solve from the simulator's cycle diverges unscaled (`Diverging_Iterates`, Δx →
+6e29 with 4 free k−) and, scaled and bounded, takes 80–500+ iterations depending on the start;
+the feasible path converges in 5–50 and hands the joint NLP a point at which it stops in 0–1.
+The landscape has several local optima (8 free stiffnesses: 4.79, 4.98 and 5.11 cm/cycle from
+different starts), hence ``multistart``: further seeded Latin-hypercube starting designs.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..cache import DEFAULT
+from ..results import provenance
+from ..simulate import Trajectory, limit_cycle
+from ..validate import ProblemError
+from . import feasible_path, joint
+from .cycle import CycleEquations
+from .design import DesignSpace
+from .options import SolveOptions
+from .result import CycleSolution, WarmStart
+from .verify import verify
+
+SUCCESS = ("Solve_Succeeded",)
+
+
+def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart | None = None,
+          progress=None, executor=None, cache=None) -> CycleSolution:
+    """Co-design ``problem``: choose ``options.free`` and the periodic cycle for the objective.
+
+    warm_start : a :class:`WarmStart` of an earlier solve with the same free variables and grid
+        (``sol.warm_start`` or ``WarmStart.load(dir)``): its design, cycle and design-bound
+        multipliers start the feasible path (IPOPT warm-start options), with no multistart.
+    progress(msg) : called with one-line progress messages.
+    executor : runs the multistart's further starts (``map``); default: in this process, in turn.
+    cache : where built functions live (default :data:`codesign.cache.DEFAULT`).
+    """
+    t0 = time.perf_counter()
+    options = options or SolveOptions()
+    if not options.free:
+        raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus (or "
+                           "SolveOptions(free=(...)), or codesign.free in the problem file)")
+    say = progress or (lambda msg: None)
+    space = DesignSpace.from_problem(problem, options)
+    eq = CycleEquations(problem, space, options.steps_per_cycle, cache)
+    init = _initial(problem, options, space, eq, warm_start, say)
+    if isinstance(init, str):
+        return _failure(problem, options, space, eq, "initial_simulation_failed", init, t0)
+    w_init, d_user, F0, red_warm, starts = init
+    red = feasible_path.FeasiblePath(eq, w_init, problem)
+    F_start = red.eval(d_user)[0]
+    if not np.all(np.isfinite(F_start)):
+        return _failure(problem, options, space, eq, "initial_cycle_failed",
+                        "the periodic cycle of the starting design did not solve, or lies outside "
+                        "the joint NLP's bounds (|q| <= 180 deg, |body speed| <= 2x tip speed, "
+                        "joint rates <= 12x the stroke rate)", t0)
+    F0 = F_start if F0 is None else F0
+    ctx = _Context(problem, options, eq, F0)
+    results = _run_starts(ctx, red, starts, red_warm, say, executor, w_init)
+    best = min(results, key=ctx.rank)
+    if best["w"] is None:
+        return _failure(problem, options, space, eq, "reduced_failed",
+                        "no start reached a solvable periodic cycle", t0)
+    out = _polish(ctx, best, say, cache)
+    return _solution(ctx, out, best, results, warm_start is not None, t0)
+
+
+class _Context:
+    """What every stage of one solve shares: problem, options, equations, scales, bound."""
+
+    def __init__(self, problem, options, eq, F0):
+        self.problem, self.options, self.eq = problem, options, eq
+        self.objective = options.objective_entry
+        self.F0 = np.asarray(F0, float)
+        self.scales = np.array([1.0 / max(abs(F0[0]), 0.1), 1.0 / max(abs(F0[1]), 1.0)])
+        v = options.bound_value
+        self.bound = None if v is None else float(self.objective.bound(v, self.scales))
+
+    def rank(self, r) -> float:
+        """Scaled objective plus a heavy penalty on constraint violation (lower is better)."""
+        if r["w"] is None or not np.all(np.isfinite(r["F"])):
+            return math.inf
+        f, viol = self.objective.value(r["F"], self.scales, self.bound)
+        return f + 1e3 * viol
+
+
+def _initial(problem, options, space, eq, warm_start, say):
+    """(w_init, d_user, F0 or None, feasible-path warm multipliers, starts) or a failure text."""
+    N = eq.N
+    if warm_start is not None:
+        warm_start.check_fits(space.names, N, eq.layout.size)
+        d_user = np.clip(np.asarray(warm_start.d, float), 0, 1)
+        lx, lg = np.asarray(warm_start.lam_x, float), np.asarray(warm_start.lam_g, float)
+        constrained = options.objective_entry.constrained
+        lg_c = lg[-1:] if (constrained and lg.size > eq.n_eq) else np.zeros(1)
+        lxd = lx[eq.layout.size:eq.layout.size + space.size]     # design-bound multipliers
+        red_warm = (lxd, lg_c if constrained else None) if lxd.size == space.size else None
+        say("warm start: the saved design, cycle and multipliers start the feasible-path phase")
+        return np.asarray(warm_start.w, float), d_user, np.asarray(warm_start.F0), red_warm, \
+            [d_user]
+    d_user = space.start(problem)
+    say(f"limit cycle of the starting design ({N} steps/cycle)")
+    lc = limit_cycle(problem, steps_per_cycle=N, p=space.p_of(d_user), max_cycles=300, tol=1e-8)
+    if not lc.last.success:
+        return lc.message
+    starts = [d_user] + _lhs(options.multistart, space.size, np.random.default_rng(options.seed))
+    return eq.guess_from_trajectory(lc.last.trajectory), d_user, None, None, starts
+
+
+def _lhs(n: int, nd: int, rng) -> list:
+    """n seeded Latin-hypercube points in [0, 1]^nd."""
+    if not n:
+        return []
+    u = (rng.permuted(np.tile(np.arange(n), (nd, 1)), axis=1).T + rng.uniform(size=(n, nd))) / n
+    return list(u)
+
+
+def _one_start(ctx: _Context, red, d_start, warm, label) -> dict:
+    d_opt, st, mu = feasible_path.run(ctx.eq, red, ctx.objective, d_start, ctx.scales,
+                                      ctx.bound, dict(ctx.options.ipopt), warm=warm)
+    F, grad, lam, w = red.eval(d_opt)
+    return dict(d=d_opt, F=F, grad=grad, lam=lam, w=w, mu=mu, status=st["return_status"],
+                iters=st["iter_count"], hist=st.get("iterations", {}), label=label,
+                start=ctx.eq.space.as_dict(d_start), fallbacks=red.fallbacks)
+
+
+def _start_task(args) -> dict:
+    """One multistart start in a worker: rebuild (cached per process) and run the feasible path."""
+    problem, options, F0, w_init, d_start, label = args
+    space = DesignSpace.from_problem(problem, options)
+    eq = CycleEquations(problem, space, options.steps_per_cycle)
+    return _one_start(_Context(problem, options, eq, F0),
+                      feasible_path.FeasiblePath(eq, w_init, problem), d_start, None, label)
+
+
+def _run_starts(ctx, red, starts, red_warm, say, executor, w_init) -> list:
+    label0 = "warm start" if red_warm is not None else "start"
+    results = []
+    say(f"start 1/{len(starts)}: feasible-path IPOPT over {ctx.eq.space.size} variables")
+    results.append(_one_start(ctx, red, starts[0], red_warm, label0))
+    rest = starts[1:]
+    if executor is None:
+        for i, ds in enumerate(rest):
+            say(f"start {i + 2}/{len(starts)}: feasible-path IPOPT")
+            results.append(_one_start(ctx, red, ds, None, "multistart"))
+    elif rest:
+        say(f"starts 2..{len(starts)} on the executor")
+        tasks = [(ctx.problem, ctx.options, ctx.F0, w_init, ds, "multistart") for ds in rest]
+        results.extend(executor.map(_start_task, tasks))
+    for i, r in enumerate(results):
+        say(f"start {i + 1}: {r['status']} after {r['iters']} iterations, Δx {r['F'][0]:.4f} cm, "
+            f"⟨T²⟩ {r['F'][1]:.5g} N²·cm²")
+    return results
+
+
+def _polish(ctx: _Context, best: dict, say, cache) -> dict:
+    """The joint NLP from the best start, with multipliers from its adjoints."""
+    eq = ctx.eq
+    ipopt_opts = dict(ctx.options.ipopt)
+    key = joint.joint_key(eq, ctx.problem, ctx.objective, ipopt_opts)
+    nlp = (cache or DEFAULT).get(key, lambda: joint.build_joint(eq, ctx.objective, ipopt_opts))
+    mu = best["mu"] if ctx.objective.constrained else None
+    c = ctx.objective.multipliers(best["F"], ctx.scales, ctx.bound or 0.0,
+                                  float(mu[0]) if mu is not None and len(mu) else 0.0)
+    lam_g0, lam_x0 = joint.initial_multipliers(nlp, eq, c, best["lam"], best["grad"], mu)
+    say("simultaneous IPOPT on the joint NLP (exact Hessian)")
+    w, d, st, lam_g, lam_x = joint.solve_joint(nlp, eq, best["w"], best["d"], ctx.scales,
+                                               ctx.bound, lam_g0, lam_x0)
+    _, T = eq.residual(w, d)
+    dx, T2 = eq.figures(w, T)
+    say(f"joint NLP: {st['return_status']} after {st['iter_count']} iterations; verifying")
+    ver = verify(ctx.problem, eq, w, d, dx, T2, ctx.options.verify_rel_tol,
+                 ctx.options.verify_floor_cm)
+    return dict(w=w, d=d, T=T, dx=dx, T2=T2, stats=st, lam_g=lam_g, lam_x=lam_x, ver=ver)
+
+
+def _message(status: str, ver) -> str:
+    if status not in SUCCESS:
+        return (f"IPOPT did not converge on the joint NLP ({status}): not an optimum. "
+                f"Re-simulation: {ver.message}")
+    if not ver.verified:
+        return f"IPOPT converged but the design is {ver.message}"
+    return f"optimal and verified: {ver.message}"
+
+
+def cycle_trajectory(eq: CycleEquations, w, T) -> Trajectory:
+    """The NLP's cycle as a :class:`Trajectory` (t_0..t_N; torque[0] and v[0] undefined)."""
+    Y, V = eq.layout.Y(w), eq.layout.Vs(w) * eq.vscale
+    return Trajectory(t=eq.t, x=Y[:, 0], q=Y[:, 1:], phi1=eq.phi, torque=np.r_[np.nan, T],
+                      v=np.vstack([np.full(Y.shape[1], np.nan), V]))
+
+
+def _solution(ctx: _Context, out: dict, best: dict, results: list, warm: bool, t0) -> CycleSolution:
+    eq, space, st = ctx.eq, ctx.eq.space, out["stats"]
+    status = st["return_status"]
+    red_iters = sum(r["iters"] for r in results)
+    starts = [{"from": r["label"], "start": r["start"], "design": space.as_dict(r["d"]),
+               "cycle_displacement_cm": float(r["F"][0]), "torque_cost_N2cm2": float(r["F"][1]),
+               "status": r["status"], "iterations": r["iters"]} for r in results]
+    history = {k: [float(x) for x in v] for k, v in best["hist"].items()
+               if k in ("obj", "inf_pr", "inf_du")}
+    ws = WarmStart(space.names, eq.N, out["w"], out["d"], out["lam_g"], out["lam_x"],
+                   tuple(map(float, ctx.F0)))
+    return CycleSolution(
+        success=status in SUCCESS and out["ver"].verified, status=status,
+        message=_message(status, out["ver"]), verified=out["ver"].verified,
+        design=space.as_dict(out["d"]), design_full=design_full(ctx.problem, space, out["d"]),
+        cycle_displacement_cm=out["dx"], torque_cost_N2cm2=out["T2"],
+        objective=ctx.objective.name, verification=out["ver"],
+        iterations={"reduced": int(red_iters), "polish": int(st["iter_count"]),
+                    "total": int(red_iters + st["iter_count"])},
+        wall_time_s=time.perf_counter() - t0, steps_per_cycle=eq.N, history=history,
+        starts=tuple(starts), trajectory=cycle_trajectory(eq, out["w"], out["T"]),
+        warm_start=ws, problem=ctx.problem, options=ctx.options, provenance=provenance())
+
+
+def design_full(problem, space: DesignSpace, d) -> dict:
+    """Every per-joint design field as used (free values put in, tied fields followed)."""
+    pr = problem.replace(**space.overrides(d))
+    return {k: list(pr.joint_values(k)) for k in ("k_plus", "k_minus", "theta_low_deg",
+                                                  "damping")}
+
+
+def _failure(problem, options, space, eq, status, message, t0) -> CycleSolution:
+    nan = math.nan
+    return CycleSolution(False, status, message, False, {}, {}, nan, nan,
+                         options.objective_entry.name, None,
+                         {"reduced": 0, "polish": 0, "total": 0}, time.perf_counter() - t0,
+                         eq.N, {}, tuple(), problem=problem, options=options,
+                         provenance=provenance())

@@ -1,0 +1,61 @@
+"""Verification of a co-designed cycle by the forward simulator.
+
+The returned design is re-simulated (a) from the NLP's periodic state for one cycle and (b) from
+the straight start until the cycle repeats (:func:`codesign.simulate.limit_cycle`). It is
+``verified`` only if Δx and ⟨T²⟩ of both agree with the NLP's within ``verify_rel_tol``; the
+displacement's difference is relative to max(|Δx|, ``verify_floor_cm``) (a relative test of a
+zero displacement, e.g. of symmetric springs, is meaningless without a floor).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..simulate import limit_cycle, simulate
+from .result import Verification
+
+
+def _rel(a, b, floor=1e-12):
+    return abs(a - b) / max(abs(b), floor)
+
+
+def _agreement(res_ok: bool, dx_sim, t2_sim, dx, T2, floor) -> dict:
+    if not res_ok:
+        return {}
+    return {"cycle_displacement_cm": dx_sim, "torque_cost_N2cm2": t2_sim,
+            "rel_diff_displacement": _rel(dx_sim, dx, floor),
+            "rel_diff_torque_cost": _rel(t2_sim, T2)}
+
+
+def verify(problem, eq, w, d, dx, T2, rel_tol: float, floor_cm: float) -> Verification:
+    """Re-simulate design d (a) from the NLP's q_0 for one cycle, (b) from the straight start."""
+    p = eq.space.p_of(d)
+    q0 = eq.layout.Y(w)[0]
+    one = simulate(problem, steps_per_cycle=eq.N, cycles=1, y0=np.r_[0.0, q0[1:]], p=p)
+    a = {"success": one.success, **_agreement(
+        one.success, one.cycle_displacement_cm[0] if one.success else None,
+        one.torque_cost_N2cm2, dx, T2, floor_cm)}
+    lc = limit_cycle(problem, steps_per_cycle=eq.N, p=p, max_cycles=300, tol=1e-7)
+    b = {"success": lc.last.success, "converged": lc.converged, "cycles": lc.cycles,
+         "message": lc.message, **_agreement(lc.last.success, lc.cycle_displacement_cm,
+                                             lc.torque_cost_N2cm2, dx, T2, floor_cm)}
+    ok_a = one.success and a["rel_diff_displacement"] <= rel_tol and \
+        a["rel_diff_torque_cost"] <= rel_tol
+    ok_b = lc.last.success and b["rel_diff_displacement"] <= rel_tol and \
+        b["rel_diff_torque_cost"] <= rel_tol
+    if ok_a and ok_b:
+        msg = (f"re-simulation agrees: from the NLP state Δx {a['rel_diff_displacement']:.1e}, "
+               f"⟨T²⟩ {a['rel_diff_torque_cost']:.1e}; from the straight start "
+               f"Δx {b['rel_diff_displacement']:.1e}, ⟨T²⟩ {b['rel_diff_torque_cost']:.1e} "
+               f"(relative, tolerance {rel_tol:g})")
+        return Verification(a, b, True, msg)
+    parts = []
+    if not ok_a:
+        parts.append("from the NLP state: " + (
+            f"Δx differs by {a['rel_diff_displacement']:.2%}, ⟨T²⟩ by "
+            f"{a['rel_diff_torque_cost']:.2%}" if one.success else one.message))
+    if not ok_b:
+        parts.append("from the straight start: " + (
+            f"Δx {b['cycle_displacement_cm']:.4f} cm vs NLP {dx:.4f} cm "
+            f"({b['rel_diff_displacement']:.2%}), ⟨T²⟩ {b['rel_diff_torque_cost']:.2%}; "
+            f"{lc.message}" if lc.last.success else lc.message))
+    return Verification(a, b, False, "NOT verified — " + "; ".join(parts))
