@@ -42,7 +42,7 @@ import yaml
 
 from .model.media import LAWS
 from .model.springs import SPRINGS
-from .validate import Number, ProblemError, build, choice, fmt, integer, lookup, number, per_joint
+from .validate import Number, ProblemError, build, fmt, integer, lookup, number, per_joint
 
 __all__ = ["Problem", "ProblemError", "load_problem", "problem_from_dict", "read_problem_file",
            "split_overrides", "parse_override", "unit_of"]

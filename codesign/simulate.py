@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cache import DEFAULT
-from .model import Model, build_model, params_from_problem, stroke_angle, stroke_grid, structure_key
+from .model import build_model, params_from_problem, stroke_angle, stroke_grid, structure_key
 from .problem import Problem
 from .stepper import Stepper
 
@@ -116,6 +116,53 @@ def stepper(problem: Problem, cache=None) -> Stepper:
                                                         s.max_newton_iter, block=BLOCK))
 
 
+def _march(stp: Stepper, sim, t, phi, h, p, y0, stroke) -> dict:
+    """Implicit-Euler steps over the grid (t, φ1): compiled blocks, each step's residual
+    checked, recovery at the first that misses the tolerance (module docstring)."""
+    K, ny = len(t) - 1, stp.model.ny
+    Y = np.full((K + 1, ny), np.nan)
+    V = np.full((K + 1, ny), np.nan)
+    TQ = np.full(K + 1, np.nan)
+    Y[0] = y0
+    rates = np.diff(phi) / h
+    v_last, rate_last = np.zeros(ny), rates[0]
+    recovered: list[int] = []
+    max_res = 0.0
+    k = 0                                     # steps done
+    B = stp.block
+    failed, r_fast = None, math.nan
+    while k < K:
+        i0 = np.minimum(np.arange(k, k + B), K - 1)   # past the end: repeat the last step (ignored)
+        ys, vs, res, tq = stp.fast_block(Y[k], v_last, rate_last,
+                                         np.vstack([phi[i0], phi[i0 + 1]]), h, p)
+        lim = min(B, K - k)
+        good = (res[:lim] <= sim.newton_tol) & np.all(np.isfinite(ys[:lim]), axis=1)
+        n_ok = lim if good.all() else int(np.argmin(good))
+        if n_ok:
+            Y[k + 1:k + 1 + n_ok], V[k + 1:k + 1 + n_ok] = ys[:n_ok], vs[:n_ok]
+            TQ[k + 1:k + 1 + n_ok] = tq[:n_ok]
+            max_res = max(max_res, float(res[:n_ok].max()))
+            k += n_ok
+            v_last, rate_last = V[k].copy(), rates[k - 1]
+        if n_ok == lim:
+            continue
+        # step k+1 missed the tolerance on the fast path: recover it
+        r_fast = float(res[n_ok])
+        out = stp.robust_step(Y[k], v_last * (rates[k] / rate_last), t[k], h, p, stroke,
+                              max_depth=sim.max_subdivisions)
+        if out is None:
+            failed = k + 1
+            break
+        y1, v1, T1, r1, _how = out
+        k += 1
+        Y[k], V[k], TQ[k] = y1, v1, T1
+        v_last, rate_last = v1.copy(), rates[k - 1]
+        max_res = max(max_res, r1)
+        recovered.append(k)
+    return dict(Y=Y, V=V, TQ=TQ, recovered=recovered, max_res=max_res, failed=failed,
+                r_fast=r_fast)
+
+
 def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: int | None = None,
              y0=None, halving: bool = False, p=None, cache=None) -> SimulationResult:
     """Simulate ``problem`` from the straight start (or from ``y0`` = (x, q)).
@@ -135,8 +182,7 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     if N != sim.steps_per_cycle:
         problem = problem.replace(**{"simulation.steps_per_cycle": N})
     stp = stepper(problem, cache)
-    model = stp.model
-    ny = model.ny
+    ny = stp.model.ny
     p = params_from_problem(problem) if p is None else np.asarray(p, float)
     T_period = problem.stroke.period_s
     A = np.deg2rad(problem.stroke.amplitude_deg)
@@ -147,45 +193,10 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     def stroke(tt):
         return float(stroke_angle(tt, T_period, A))
 
-    Y = np.full((K + 1, ny), np.nan)
-    V = np.full((K + 1, ny), np.nan)
-    TQ = np.full(K + 1, np.nan)
-    Y[0] = np.zeros(ny) if y0 is None else np.asarray(y0, float)
-    rates = np.diff(phi) / h
-    v_last, rate_last = np.zeros(ny), rates[0]
-    recovered: list[int] = []
-    max_res = 0.0
-    k = 0                                     # steps done
-    B = stp.block
-    failed, r_fast = None, math.nan
-    while k < K:
-        i0 = np.minimum(np.arange(k, k + B), K - 1)   # past the end: repeat the last step (ignored)
-        ys, vs, res, tq = stp.fast_block(Y[k], v_last, rate_last,
-                                             np.vstack([phi[i0], phi[i0 + 1]]), h, p)
-        lim = min(B, K - k)
-        good = (res[:lim] <= sim.newton_tol) & np.all(np.isfinite(ys[:lim]), axis=1)
-        n_ok = lim if good.all() else int(np.argmin(good))
-        if n_ok:
-            Y[k + 1:k + 1 + n_ok], V[k + 1:k + 1 + n_ok] = ys[:n_ok], vs[:n_ok]
-            TQ[k + 1:k + 1 + n_ok] = tq[:n_ok]
-            max_res = max(max_res, float(res[:n_ok].max()))
-            k += n_ok
-            v_last, rate_last = V[k].copy(), rates[k - 1]
-        if n_ok == lim:
-            continue
-        # step k+1 missed the tolerance on the fast path: recover it
-        r_fast = float(res[n_ok])
-        out = stp.robust_step(Y[k], v_last * (rates[k] / rate_last), t[k], h, p, stroke,
-                                  max_depth=sim.max_subdivisions)
-        if out is None:
-            failed = k + 1
-            break
-        y1, v1, T1, r1, _how = out
-        k += 1
-        Y[k], V[k], TQ[k] = y1, v1, T1
-        v_last, rate_last = v1.copy(), rates[k - 1]
-        max_res = max(max_res, r1)
-        recovered.append(k)
+    m = _march(stp, sim, t, phi, h, p, np.zeros(ny) if y0 is None else np.asarray(y0, float),
+               stroke)
+    Y, V, TQ, recovered, max_res, failed, r_fast = (m[k] for k in (
+        "Y", "V", "TQ", "recovered", "max_res", "failed", "r_fast"))
     wall = time.perf_counter() - t_start
     traj = Trajectory(t=t, x=Y[:, 0], q=Y[:, 1:], phi1=phi, torque=TQ, v=V)
     if failed is not None:

@@ -106,7 +106,7 @@ class DesignSpace:
             return ca.DM(self.p_fixed) + ca.mtimes(ca.DM(self.S), ca.DM(self.to_p_units) * val)
         return self.p_fixed + self.S @ (self.to_p_units * self.value(d))
 
-    def start(self, problem: Problem) -> np.ndarray:
+    def start(self, problem) -> np.ndarray:
         """Scaled d of the problem's own design, clipped into the bounds."""
         p = params_from_problem(problem)
         val = []
