@@ -9,9 +9,16 @@ with ``casadi.external``. The compiled function computes the same numbers as the
 
 If no compiler is available, or ``CODESIGN_JIT=0``, the interpreted function is returned and a
 single warning says so: results are the same, only slower.
+
+:func:`native` goes one step further for the hot functions of the cycle NLP: it calls the
+compiled C entry point directly through ``ctypes`` with numpy buffers. Converting CasADi DM
+results to numpy goes element by element (``DM.full``; a profile of the 8-variable solve: 3.7 of
+11.9 s), and each input is copied into a DM; here inputs are read and outputs written in place,
+column-major, with no conversion. Every input and output must be dense.
 """
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
@@ -21,8 +28,10 @@ import warnings
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 _WARNED = False
+CFLAGS = tuple(os.environ.get("CODESIGN_CFLAGS", "-O1").split()) + ("-fPIC", "-shared")
 
 
 def cache_dir() -> Path:
@@ -35,6 +44,85 @@ def jit_enabled() -> bool:
 
 def compiled(fun: ca.Function) -> ca.Function:
     """Native-code version of ``fun`` (or ``fun`` itself when compilation is unavailable)."""
+    lib = _library(fun)
+    return fun if lib is None else ca.external(fun.name(), str(lib))
+
+
+def native(fun: ca.Function):
+    """A callable ``f(*arrays) -> [numpy arrays]`` evaluating ``fun`` in compiled code with no
+    DM conversions (:class:`NativeFunction`), or the interpreter behind the same interface."""
+    lib = _library(fun)
+    return _Interpreted(fun) if lib is None else NativeFunction(fun, lib)
+
+
+class _Interpreted:
+    """The fallback: the same call signature over CasADi's interpreter."""
+
+    def __init__(self, fun: ca.Function):
+        self.fun = fun
+
+    def __call__(self, *args):
+        return [np.asarray(r.full()) for r in self.fun(*args)] if self.fun.n_out() > 1 else \
+            [np.asarray(self.fun(*args).full())]
+
+
+class NativeFunction:
+    """The C entry point of a compiled CasADi function, called with numpy buffers.
+
+    ``name(const double** arg, double** res, casadi_int* iw, double* w, int mem)`` with the
+    work sizes of ``name_work``; outputs come back as fresh (n, m) float arrays (column-major
+    data, as CasADi stores a dense matrix)."""
+
+    def __init__(self, fun: ca.Function, lib: Path):
+        for i in range(fun.n_in()):
+            if not fun.sparsity_in(i).is_dense():
+                raise ValueError(f"native: input {fun.name_in(i)} of {fun.name()} is sparse")
+        for i in range(fun.n_out()):
+            if not fun.sparsity_out(i).is_dense():
+                raise ValueError(f"native: output {fun.name_out(i)} of {fun.name()} is sparse")
+        self.name = fun.name()
+        self._lib = ctypes.CDLL(str(lib))
+        int_t = {4: ctypes.c_int32, 8: ctypes.c_int64}[
+            getattr(self._lib, f"{self.name}_casadi_int_size")()]
+        sz = [int_t() for _ in range(4)]
+        work = getattr(self._lib, f"{self.name}_work")
+        work(*[ctypes.byref(v) for v in sz])
+        n_arg, n_res, n_iw, n_w = (max(int(v.value), 1) for v in sz)
+        self.in_shapes = [tuple(fun.size_in(i)) for i in range(fun.n_in())]
+        self.out_shapes = [tuple(fun.size_out(i)) for i in range(fun.n_out())]
+        self._arg = (ctypes.c_void_p * max(n_arg, len(self.in_shapes)))()
+        self._res = (ctypes.c_void_p * max(n_res, len(self.out_shapes)))()
+        self._iw = np.zeros(n_iw, dtype=np.int64 if int_t is ctypes.c_int64 else np.int32)
+        self._w = np.zeros(n_w)
+        self._f = getattr(self._lib, self.name)
+        self._f.restype = ctypes.c_int
+        self._f.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+
+    def __call__(self, *args):
+        if len(args) != len(self.in_shapes):
+            raise TypeError(f"{self.name}: {len(self.in_shapes)} inputs, got {len(args)}")
+        keep = []
+        for i, (a, shape) in enumerate(zip(args, self.in_shapes)):
+            a = np.asarray(a, dtype=float)
+            if a.size != shape[0] * shape[1] and a.size in (1, shape[0]):   # CasADi's repmat
+                a = np.tile(a.reshape(-1, 1), (shape[0] // a.size, shape[1]))
+            if a.size != shape[0] * shape[1]:
+                raise ValueError(f"{self.name}: input {i} must have {shape[0]}x{shape[1]} "
+                                 f"values, got shape {a.shape}")
+            a = np.ascontiguousarray(a.reshape(shape).T) if a.ndim == 2 else \
+                np.ascontiguousarray(a.ravel())
+            keep.append(a)
+            self._arg[i] = a.ctypes.data
+        outs = [np.empty((m, n)) for n, m in self.out_shapes]      # transposed: column-major
+        for i, o in enumerate(outs):
+            self._res[i] = o.ctypes.data
+        if self._f(self._arg, self._res, self._iw.ctypes.data, self._w.ctypes.data, 0):
+            raise RuntimeError(f"{self.name}: the compiled function reported an error")
+        return [o.T for o in outs]
+
+
+def _library(fun: ca.Function) -> Path | None:
+    """The shared library of ``fun``'s generated C (built and cached on first use), or None."""
     global _WARNED
     cc = os.environ.get("CC", "gcc")
     if not jit_enabled() or shutil.which(cc) is None:
@@ -42,7 +130,7 @@ def compiled(fun: ca.Function) -> ca.Function:
             warnings.warn(f"codesign: no C compiler ({cc!r}) found; using CasADi's interpreter "
                           f"(same results, ~10x slower)", RuntimeWarning, stacklevel=2)
             _WARNED = True
-        return fun
+        return None
     name = fun.name()
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / f"{name}.c"
@@ -50,19 +138,20 @@ def compiled(fun: ca.Function) -> ca.Function:
         cg.add(fun)
         cg.generate(tmp + os.sep)
         code = src.read_bytes()
-        digest = hashlib.sha256(code + ca.__version__.encode()).hexdigest()[:20]
+        digest = hashlib.sha256(code + ca.__version__.encode() + " ".join(CFLAGS).encode()
+                                ).hexdigest()[:20]
         lib = cache_dir() / f"{name}_{digest}.so"
         if not lib.exists():
             lib.parent.mkdir(parents=True, exist_ok=True)
             part = lib.with_suffix(f".{os.getpid()}.part")
-            proc = subprocess.run([cc, "-O1", "-fPIC", "-shared", str(src), "-o", str(part),
-                                   "-lm"], capture_output=True, text=True)
+            proc = subprocess.run([cc, *CFLAGS, str(src), "-o", str(part), "-lm"],
+                                  capture_output=True, text=True)
             if proc.returncode != 0:
                 part.unlink(missing_ok=True)
                 if not _WARNED:
                     warnings.warn(f"codesign: compiling {name} failed ({proc.stderr[-300:]}); "
                                   f"using CasADi's interpreter", RuntimeWarning, stacklevel=2)
                     _WARNED = True
-                return fun
+                return None
             os.replace(part, lib)             # atomic: concurrent processes never see half a file
-    return ca.external(name, str(lib))
+    return lib

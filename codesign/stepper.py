@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .compile import compiled
+from .compile import native
 from .model import Model
 
 NEWTON_ITERS = 25
@@ -73,7 +73,7 @@ class Stepper:
     max_iter: int
     block: int
     block_function: ca.Function = field(init=False, repr=False)   # interpreted
-    _fast: ca.Function = field(init=False, repr=False)            # compiled (same graph)
+    _fast: object = field(init=False, repr=False)                 # compiled (same graph)
 
     def __post_init__(self):
         mdl = self.model
@@ -91,7 +91,7 @@ class Stepper:
         T = mdl.torque(y1, v1, ph[1], rate, p)
         step = ca.Function("ie_step", [z, ph, h, p], [ca.vertcat(y1, v1, rate), ca.vertcat(res, T)])
         self.block_function = step.mapaccum("ie_block", self.block, [0], [0])
-        self._fast = compiled(self.block_function)
+        self._fast = native(self.block_function)
 
     def fast_block(self, y0, v0, rate0, phis, h, p):
         """Run ``block`` steps; phis (2, block) = (φ1_n, φ1_{n+1}) per step.
@@ -100,7 +100,6 @@ class Stepper:
         """
         ny = self.model.ny
         Z, A = self._fast(np.concatenate([y0, v0, [rate0]]), phis, h, p)
-        Z, A = np.asarray(Z), np.asarray(A)
         return Z[:ny].T, Z[ny:2 * ny].T, A[0], A[1]
 
     # -- recovery (Python loop over the same CasADi functions) ----------------------------

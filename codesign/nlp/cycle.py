@@ -30,7 +30,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..cache import DEFAULT
-from ..compile import compiled
+from ..compile import native
 from ..model import build_model, stroke_grid, structure_key
 from .design import DesignSpace
 
@@ -116,17 +116,9 @@ class _CycleFunctions:
         ell = cw * Te ** 2 / N - ca.dot(lam, ge)
         Hz = ca.substitute(ca.hessian(ell, z)[0], dd, ca.DM.zeros(nd))
         self.step_hess = ca.Function("cycle_step_hess", ins + [lam, cw], [ca.densify(Hz)])
-        self._map = compiled(self.step.map(N))
-        self._map_jac = compiled(self.step_jac.map(N))
-        self._map_hess = compiled(self.step_hess.map(N))
-        L_ = self.layout
-        idx = []
-        for k in range(1, N + 1):
-            idx.append(np.r_[L_.y_index(k - 1, 0) + np.arange(ny), L_.y_index(k, 0) + np.arange(ny),
-                             L_.v_index(k, 0) + np.arange(ny), L_.size + np.arange(nd)])
-        nz = 3 * ny + nd
-        self._hr = np.concatenate([np.repeat(ix, nz) for ix in idx])
-        self._hc = np.concatenate([np.tile(ix, nz) for ix in idx])
+        self._map = native(self.step.map(N))
+        self._map_jac = native(self.step_jac.map(N))
+        self._map_hess = native(self.step_hess.map(N))
         self._pattern()
 
     # -- sparsity pattern --------------------------------------------------------------
@@ -156,6 +148,18 @@ class _CycleFunctions:
             L.y_index(0, 1 + i) for i in range(m)]
         cv = [1.0] + [1.0] * m + [-1.0] * m
         self._cr, self._cc, self._cv = np.array(cr), np.array(cc), np.array(cv)
+        # the CSC structure of ∂C/∂w, once: each evaluation only permutes its values into it
+        rows = np.concatenate([self._cr, self._jr])
+        cols = np.concatenate([self._cc, self._jc])
+        pattern = sp.csc_matrix((np.arange(1, rows.size + 1, dtype=float), (rows, cols)),
+                                shape=(self.n_eq, L.size))
+        if pattern.nnz != rows.size:
+            raise AssertionError("cycle Jacobian pattern has duplicate entries")
+        self._csc_order = pattern.data.astype(np.int64) - 1
+        self._csc_indices, self._csc_indptr = pattern.indices, pattern.indptr
+        self._hidx = np.array([np.r_[L.y_index(k - 1, 0) + np.arange(ny),
+                                     L.y_index(k, 0) + np.arange(ny),
+                                     L.v_index(k, 0) + np.arange(ny)] for k in range(1, N + 1)])
 
 
 
@@ -182,7 +186,7 @@ class CycleEquations:
     def residual(self, w, d):
         """C(w, d) (n_eq,) and the torques T_k (N,)."""
         G, T = self._map(*self._args(w, self.space.p_of(d)))
-        G, T = G.full(), T.full().ravel()
+        T = T.ravel()
         L = self.layout
         Y = L.Y(w)
         C = np.concatenate([[Y[0, 0]], G.T.ravel(), Y[-1, 1:] - Y[0, 1:]])
@@ -198,15 +202,14 @@ class CycleEquations:
         return self._last
 
     def _jacobian(self, w, d):
-        out = [a.full() for a in self._map_jac(*self._args(w, self.space.p_of(d)))]
+        out = self._map_jac(*self._args(w, self.space.p_of(d)))
         G, T, Jyp, Jy, Jvs, Jd_steps, Ty, Tvs, Td = out
         ny, N = self.layout.ny, self.N
         blocks = [B.reshape(2 * ny, N, ny).transpose(1, 0, 2).ravel() for B in (Jyp, Jy, Jvs)]
         # Jyp etc. come as (2ny, N·ny): column block k is step k's dense Jacobian
-        data = np.concatenate([self._cv, *blocks])
-        rows = np.concatenate([self._cr, self._jr])
-        cols = np.concatenate([self._cc, self._jc])
-        Jw = sp.csc_matrix((data, (rows, cols)), shape=(self.n_eq, self.layout.size))
+        data = np.concatenate([self._cv, *blocks])[self._csc_order]
+        Jw = sp.csc_matrix((data, self._csc_indices, self._csc_indptr),
+                           shape=(self.n_eq, self.layout.size))
         nd = self.space.size
         Jd = np.zeros((self.n_eq, nd))
         Jd[1:1 + 2 * ny * N] = Jd_steps.reshape(2 * ny, N, nd).transpose(1, 0, 2).reshape(
@@ -248,7 +251,8 @@ class CycleEquations:
     # -- periodic cycle at a fixed design --------------------------------------------------
     def solve_cycle(self, d, w0, tol: float = 1e-9, max_iter: int = 25):
         """Damped Newton on C(w, d) = 0 from w0. Returns (w, ‖C‖_∞, iterations, lu); lu is None
-        when the tolerance was not reached (no progress over 8 iterations, or max_iter)."""
+        when the tolerance was not reached (the residual not halved over 4 iterations, or
+        max_iter): the caller falls back to simulation, which is cheaper than a stalled Newton."""
         w = np.array(w0, float)
         C, T, J, _, _ = self.jacobian(w, d)
         r = np.max(np.abs(C))
@@ -256,7 +260,7 @@ class CycleEquations:
         for it in range(max_iter):
             if r <= tol:
                 return w, r, it, spla.splu(J)
-            if len(best) > 8 and r > 0.5 * best[-9]:
+            if len(best) > 4 and r > 0.5 * best[-5]:
                 return w, r, it, None              # stagnating: let the caller fall back
             try:
                 lu = spla.splu(J)
@@ -288,12 +292,13 @@ class CycleEquations:
         args = self._args(w, self.space.p_of(d))
         out = np.empty((2, nd, nd))
         nz = 3 * ny + nd
+        # z_k = (Y_{k-1}, Y_k, Vs_k, d): the rows of Z that step k's Hessian block acts on
+        Zk = np.concatenate([Z[self._hidx], np.broadcast_to(Z[L.size:], (N, nd, nd))], axis=1)
         for i, c in enumerate((0.0, 1.0)):          # Δx is linear in w; ⟨T²⟩ carries c = 1
             lam_steps = lam[i, 1:1 + 2 * ny * N].reshape(N, 2 * ny).T
-            H = self._map_hess(*args, lam_steps, c).full()           # (nz, N·nz)
-            data = H.reshape(nz, N, nz).transpose(1, 0, 2).ravel()
-            Hs = sp.csr_matrix((data, (self._hr, self._hc)), shape=(L.size + nd, L.size + nd))
-            M = Z.T @ (Hs @ Z)
+            H = self._map_hess(*args, lam_steps, c)[0]               # (nz, N·nz)
+            Hk = H.reshape(nz, N, nz).transpose(1, 0, 2)            # step k's dense block
+            M = np.einsum("kai,kab,kbj->ij", Zk, Hk, Zk, optimize=True)
             out[i] = 0.5 * (M + M.T)
         return out
 

@@ -25,32 +25,44 @@ class FeasiblePath:
 
     def __init__(self, eq: CycleEquations, w0: np.ndarray, problem, max_fallback_cycles=200):
         self.eq, self.problem = eq, problem
-        self.anchors = [(None, w0)]       # (d, converged w) pairs, newest last
+        self.anchors = [(None, w0, None)]  # (d, converged w, dw/dd), newest last
         self.cache: dict = {}
         self.lus: dict = {}
         self.max_fallback_cycles = max_fallback_cycles
         self.fallbacks = 0                # trial designs whose cycle needed the simulator
 
     def _cycle(self, d):
-        """The periodic cycle at d, from the nearest recent converged cycle; None when it does
-        not solve or lies outside the joint NLP's bounds."""
+        """The periodic cycle at d, by Newton from the nearest recent converged cycle moved along
+        its tangent (w + dw/dd Δd, the implicit-function theorem's first-order predictor), then
+        from that cycle itself; None when it does not solve or lies outside the joint NLP's
+        bounds."""
         eq = self.eq
         recent = [a for a in self.anchors[-8:] if a[0] is not None]
-        w_near = (min(recent, key=lambda a: np.linalg.norm(a[0] - d))[1] if recent
-                  else self.anchors[0][1])
-        w, _, _, lu = eq.solve_cycle(d, w_near)
-        if lu is None:                     # fallback: simulate to the limit cycle, then Newton
-            q0 = eq.layout.Y(w_near)[0]
-            self.fallbacks += 1
-            lc = limit_cycle(self.problem, steps_per_cycle=eq.N, y0=q0, p=eq.space.p_of(d),
-                             max_cycles=self.max_fallback_cycles, tol=1e-6)
-            if lc.last.success:
-                w, _, _, lu = eq.solve_cycle(d, eq.guess_from_trajectory(lc.last.trajectory))
+        d_near, w_near, dw = (min(recent, key=lambda a: np.linalg.norm(a[0] - d)) if recent
+                              else self.anchors[0])
+        w0 = w_near if dw is None else w_near + dw @ (d - d_near)
+        w, _, _, lu = eq.solve_cycle(d, w0)
+        if lu is None:                     # fallback: the simulator's cycles, then Newton
+            w, lu = self._by_simulation(d, eq.layout.Y(w_near)[0])
         if lu is None:
             return None
-        self.anchors.append((np.array(d), w))
+        Jd = eq.jacobian(w, d)[3]
+        self.anchors.append((np.array(d), w, -lu.solve(Jd) if Jd.size else None))
         if not eq.within_bounds(w):          # outside the joint NLP's domain: not a candidate
             return None
+        return w, lu
+
+    def _by_simulation(self, d, y0):
+        """The simulator's limit cycle from state y0 (at most ``max_fallback_cycles``), then
+        Newton on the periodic cycle from it: the physically reached orbit, where a design has
+        more than one."""
+        eq = self.eq
+        self.fallbacks += 1
+        lc = limit_cycle(self.problem, steps_per_cycle=eq.N, y0=y0, p=eq.space.p_of(d),
+                         max_cycles=self.max_fallback_cycles, tol=1e-6)
+        if not lc.last.success:
+            return None, None
+        w, _, _, lu = eq.solve_cycle(d, eq.guess_from_trajectory(lc.last.trajectory))
         return w, lu
 
     def eval(self, d):
@@ -86,12 +98,17 @@ class FeasiblePath:
         return self.cache[key]
 
 
+class _Slot:
+    """The FeasiblePath a cached solver's callbacks evaluate (set before each run)."""
+    red: FeasiblePath | None = None
+
+
 class _FiguresCB(ca.Callback):
     """(Δx, ⟨T²⟩)(d) through exact cycle solves, with an adjoint Jacobian."""
 
-    def __init__(self, red: FeasiblePath, nd: int):
+    def __init__(self, slot: _Slot, nd: int):
         ca.Callback.__init__(self)
-        self.red, self.nd = red, nd
+        self.slot, self.nd = slot, nd
         self.construct("cycle_figures", {"enable_fd": False})
 
     def get_n_in(self):
@@ -107,20 +124,20 @@ class _FiguresCB(ca.Callback):
         return ca.Sparsity.dense(2, 1)
 
     def eval(self, arg):
-        return [self.red.eval(arg[0].full().ravel())[0]]
+        return [self.slot.red.eval(arg[0].full().ravel())[0]]
 
     def has_jacobian(self):
         return True
 
     def get_jacobian(self, name, inames, onames, opts):
-        self._jac = _FiguresJacCB(self.red, self.nd, name, opts)
+        self._jac = _FiguresJacCB(self.slot, self.nd, name, opts)
         return self._jac
 
 
 class _FiguresJacCB(ca.Callback):
-    def __init__(self, red, nd, name, opts):
+    def __init__(self, slot, nd, name, opts):
         ca.Callback.__init__(self)
-        self.red, self.nd = red, nd
+        self.slot, self.nd = slot, nd
         self.construct(name, opts)
 
     def get_n_in(self):
@@ -136,22 +153,22 @@ class _FiguresJacCB(ca.Callback):
         return ca.Sparsity.dense(2, self.nd)
 
     def eval(self, arg):
-        return [self.red.eval(arg[0].full().ravel())[1]]
+        return [self.slot.red.eval(arg[0].full().ravel())[1]]
 
     def has_jacobian(self):
         return True
 
     def get_jacobian(self, name, inames, onames, opts):
-        self._hess = _FiguresHessCB(self.red, self.nd, name, opts)
+        self._hess = _FiguresHessCB(self.slot, self.nd, name, opts)
         return self._hess
 
 
 class _FiguresHessCB(ca.Callback):
     """Second derivatives of (Δx, ⟨T²⟩): exact, by second-order adjoints."""
 
-    def __init__(self, red, nd, name, opts):
+    def __init__(self, slot, nd, name, opts):
         ca.Callback.__init__(self)
-        self.red, self.nd = red, nd
+        self.slot, self.nd = slot, nd
         self.construct(name, opts)
 
     def get_n_in(self):
@@ -168,37 +185,53 @@ class _FiguresHessCB(ca.Callback):
         return ca.Sparsity.dense(2 * self.nd, self.nd) if i == 0 else ca.Sparsity(2 * self.nd, 2)
 
     def eval(self, arg):
-        H = self.red.hessian(arg[0].full().ravel())          # (2, nd, nd)
+        H = self.slot.red.hessian(arg[0].full().ravel())     # (2, nd, nd)
         return [H.transpose(1, 0, 2).reshape(2 * self.nd, self.nd), ca.DM(2 * self.nd, 2)]
 
 
-def run(eq: CycleEquations, red: FeasiblePath, objective, d0, scales, bound, ipopt_opts: dict,
-        warm=None):
-    """IPOPT over the scaled design from d0; warm = (lam_x0, lam_g0) or None.
-
-    Returns (d, IPOPT stats, constraint multipliers (0 or 1,))."""
-    nd = eq.space.size
-    cb = _FiguresCB(red, nd)
-    D = ca.MX.sym("d", nd)
+def _build(objective, nd: int, ipopt_opts: dict, warm: bool):
+    """The feasible-path IPOPT solver over d with parameters (figure scales (2), bound), its
+    callbacks evaluating whichever FeasiblePath the returned slot holds."""
+    slot = _Slot()
+    cb = _FiguresCB(slot, nd)
+    D, P = ca.MX.sym("d", nd), ca.MX.sym("par", 3)
     F = cb(D)
-    nlp = {"x": D, "f": objective.cost(F, scales)}
+    nlp = {"x": D, "p": P, "f": objective.cost(F, P[:2])}
     if objective.constrained:
-        nlp["g"] = objective.constraint(F, scales)
+        nlp["g"] = objective.constraint(F, P[:2]) - P[2]
     opts = {"show_eval_warnings": False, "print_time": False,
             "ipopt": {"tol": 1e-9, "acceptable_tol": 1e-7, "max_iter": 200, "print_level": 0,
                       "sb": "yes", "mu_init": 1e-3, "nlp_scaling_method": "none", **ipopt_opts}}
-    if warm is not None:
+    if warm:
         opts["ipopt"].update({"warm_start_init_point": "yes", "mu_init": 1e-6,
                               "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9})
-    S = ca.nlpsol("reduced", "ipopt", nlp, opts)
-    kw = dict(x0=d0, lbx=0.0, ubx=1.0)
+    return ca.nlpsol("reduced", "ipopt", nlp, opts), slot, cb
+
+
+def run(eq: CycleEquations, red: FeasiblePath, objective, d0, scales, bound, ipopt_opts: dict,
+        warm=None, cache=None):
+    """IPOPT over the scaled design from d0; warm = (lam_x0, lam_g0) or None. The solver is
+    built once per (objective, size, options) in ``cache`` (~0.45 s each).
+
+    Returns (d, IPOPT stats, constraint multipliers (0 or 1,))."""
+    from ..cache import DEFAULT
+    nd = eq.space.size
+    key = ("feasible_path", objective.name, nd, repr(sorted(ipopt_opts.items())),
+           warm is not None)
+    S, slot, _ = (cache or DEFAULT).get(key, lambda: _build(objective, nd, ipopt_opts,
+                                                            warm is not None))
+    slot.red = red
+    kw = dict(x0=d0, lbx=0.0, ubx=1.0, p=np.r_[scales, bound if bound is not None else 0.0])
     if warm is not None:
         kw.update(lam_x0=warm[0])
         if objective.constrained and warm[1] is not None:
             kw.update(lam_g0=warm[1])
     if objective.constrained:
-        kw.update(lbg=-np.inf, ubg=bound)
-    sol = S(**kw)
+        kw.update(lbg=-np.inf, ubg=0.0)
+    try:
+        sol = S(**kw)
+    finally:
+        slot.red = None
     d = np.clip(sol["x"].full().ravel(), 0.0, 1.0)
     lam_g = sol["lam_g"].full().ravel() if objective.constrained else np.zeros(0)
     return d, S.stats(), lam_g

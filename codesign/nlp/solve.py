@@ -65,21 +65,21 @@ def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart
                         "the joint NLP's bounds (|q| <= 180 deg, |body speed| <= 2x tip speed, "
                         "joint rates <= 12x the stroke rate)", t0)
     F0 = F_start if F0 is None else F0
-    ctx = _Context(problem, options, eq, F0)
+    ctx = _Context(problem, options, eq, F0, cache)
     results = _run_starts(ctx, red, starts, red_warm, say, executor, w_init)
     best = min(results, key=ctx.rank)
     if best["w"] is None:
         return _failure(problem, options, space, eq, "reduced_failed",
                         "no start reached a solvable periodic cycle", t0)
-    out = _polish(ctx, best, say, cache)
+    out = _polish(ctx, best, say)
     return _solution(ctx, out, best, results, warm_start is not None, t0)
 
 
 class _Context:
     """What every stage of one solve shares: problem, options, equations, scales, bound."""
 
-    def __init__(self, problem, options, eq, F0):
-        self.problem, self.options, self.eq = problem, options, eq
+    def __init__(self, problem, options, eq, F0, cache=None):
+        self.problem, self.options, self.eq, self.cache = problem, options, eq, cache
         self.objective = options.objective_entry
         self.F0 = np.asarray(F0, float)
         self.scales = np.array([1.0 / max(abs(F0[0]), 0.1), 1.0 / max(abs(F0[1]), 1.0)])
@@ -127,7 +127,8 @@ def _lhs(n: int, nd: int, rng) -> list:
 
 def _one_start(ctx: _Context, red, d_start, warm, label) -> dict:
     d_opt, st, mu = feasible_path.run(ctx.eq, red, ctx.objective, d_start, ctx.scales,
-                                      ctx.bound, dict(ctx.options.ipopt), warm=warm)
+                                      ctx.bound, dict(ctx.options.ipopt), warm=warm,
+                                      cache=ctx.cache)
     F, grad, lam, w = red.eval(d_opt)
     return dict(d=d_opt, F=F, grad=grad, lam=lam, w=w, mu=mu, status=st["return_status"],
                 iters=st["iter_count"], hist=st.get("iterations", {}), label=label,
@@ -163,12 +164,13 @@ def _run_starts(ctx, red, starts, red_warm, say, executor, w_init) -> list:
     return results
 
 
-def _polish(ctx: _Context, best: dict, say, cache) -> dict:
+def _polish(ctx: _Context, best: dict, say) -> dict:
     """The joint NLP from the best start, with multipliers from its adjoints."""
     eq = ctx.eq
     ipopt_opts = dict(ctx.options.ipopt)
     key = joint.joint_key(eq, ctx.problem, ctx.objective, ipopt_opts)
-    nlp = (cache or DEFAULT).get(key, lambda: joint.build_joint(eq, ctx.objective, ipopt_opts))
+    nlp = (ctx.cache or DEFAULT).get(key, lambda: joint.build_joint(eq, ctx.objective,
+                                                                    ipopt_opts))
     mu = best["mu"] if ctx.objective.constrained else None
     c = ctx.objective.multipliers(best["F"], ctx.scales, ctx.bound or 0.0,
                                   float(mu[0]) if mu is not None and len(mu) else 0.0)
