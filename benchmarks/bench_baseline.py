@@ -39,9 +39,6 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--generations", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--max-fold-deg", type=float, default=None,
-                    help="restrict DE to |q| <= this (the NLP admits 180 deg); default: the "
-                         "paper's unconstrained search")
     args = ap.parse_args()
     pr = load_problem(ROOT / "problems" / "reference.yaml", [
         "design.k_plus=[700,700,700,700]", "design.k_minus=[100,100,100,100]"])
@@ -54,7 +51,6 @@ def main():
           f"{t_ipopt:.1f} s")
     t0 = time.perf_counter()
     de = evolutionary_baseline(pr, OPTS.free, generations=args.generations, seed=args.seed,
-                               max_fold_deg=args.max_fold_deg,
                                progress=lambda m: print("  DE", m, flush=True))
     t_de = time.perf_counter() - t0
     print(f"DE: {de.nfev} simulations of 3 cycles, population {de.population}, "
@@ -66,8 +62,8 @@ def main():
           f"{'max |q| [deg]':>14} {'wall [s]':>9}")
     print(f"  {'IPOPT':6} {ip3:18.4f} {iplc:26.4f} {ipq:14.1f} {t_ipopt:9.1f}")
     print(f"  {'DE':6} {de3:18.4f} {delc:26.4f} {deq:14.1f} {t_de:9.1f}")
-    print("  (the NLP admits |q| <= 180 deg: a link folded past its neighbour is outside it; "
-          "DE has no such bound)")
+    print("  (both on the same physics: the fold contact stops every joint at "
+          f"{pr.mechanism.fold_limit_deg:g} deg, in the simulator and in the NLP)")
     print(f"  IPOPT design: { {k: round(v, 2) for k, v in sol.design.items()} }")
     print(f"  DE design:    { {k: round(v, 2) for k, v in de.design.items()} }")
     print(f"IPOPT wall time / DE wall time: {t_ipopt / t_de:.4f} (target <= 0.01)")

@@ -33,13 +33,14 @@ def paper_population(nvars: int) -> int:
 class _Fitness:
     """Picklable fitness: −(third-cycle displacement) [cm] of the design with scaled d.
 
-    max_fold_deg: if set, a design whose joints fold beyond it (|q| > max_fold_deg in the three
-    cycles) is infeasible (fitness +1e3) — the admissible set of the cycle NLP (|q| ≤ 180°)."""
+    No admissibility filter: a joint cannot fold past ``mechanism.fold_limit_deg`` because the
+    model's fold contact stops it, in this simulator as in the cycle NLP — both optimise the
+    same physics over the same bounds."""
 
-    def __init__(self, problem: Problem, free, max_fold_deg=None):
+    def __init__(self, problem: Problem, free):
         from .nlp import SolveOptions
         self.options = SolveOptions(free=tuple(free))
-        self.problem, self.free, self.max_fold_deg = problem, tuple(free), max_fold_deg
+        self.problem, self.free = problem, tuple(free)
         self._space = None
 
     def __call__(self, d):
@@ -49,9 +50,6 @@ class _Fitness:
         res = simulate(self.problem, cycles=3, p=self._space.p_of(np.asarray(d)))
         if not res.success:
             return 1e3                      # a failed simulation is a very bad design
-        if self.max_fold_deg is not None and np.rad2deg(
-                np.abs(res.trajectory.q).max()) > self.max_fold_deg:
-            return 1e3
         return -res.cycle_displacement_cm[2]
 
 
@@ -71,12 +69,11 @@ class BaselineResult:
 
 def evolutionary_baseline(problem: Problem, free, *, generations: int = 200,
                           population: int | None = None, seed: int = 0,
-                          workers: int | None = None, executor=None, progress=None,
-                          max_fold_deg: float | None = None) -> BaselineResult:
+                          workers: int | None = None, executor=None,
+                          progress=None) -> BaselineResult:
     """Differential evolution with the paper's GA budget over the design fields ``free``
     (within their default bounds). Fitness evaluations run on ``executor`` (its ``map``; default
-    local processes, ``workers`` of them). ``max_fold_deg`` restricts the search to the cycle
-    NLP's admissible set (see :class:`_Fitness`)."""
+    local processes, ``workers`` of them)."""
     from .executor import local_executor
     from .nlp import SolveOptions
     free = tuple(free)
@@ -84,7 +81,7 @@ def evolutionary_baseline(problem: Problem, free, *, generations: int = 200,
     nd = space.size
     P = population or paper_population(nd)
     popsize = math.ceil(P / nd)
-    fit = _Fitness(problem, free, max_fold_deg)
+    fit = _Fitness(problem, free)
     hist = []
     t0 = time.perf_counter()
     say = progress or (lambda msg: None)

@@ -53,15 +53,27 @@ __all__ = ["Problem", "ProblemError", "load_problem", "problem_from_dict", "read
 @dataclass(frozen=True)
 class Mechanism:
     """links: number of rigid links (joint 1 actuated, joints 2..links passive);
-    link_length_cm: L [cm]; plate_height_cm: vertical extent h of each link [cm]."""
+    link_length_cm: L [cm]; plate_height_cm: vertical extent h of each link [cm];
+    fold_limit_deg: |q| at which a link meets its neighbour [deg] (180: it lies on it), a stiff
+    contact of fold_stiffness [N·cm/rad] beyond it, with a quadratic onset over
+    fold_smoothing_rad [rad] (exactly zero inside the limit; see codesign.model.springs)."""
     links: int
     link_length_cm: float
     plate_height_cm: float
+    fold_limit_deg: float = 180.0
+    fold_stiffness: float = 5000.0
+    fold_smoothing_rad: float = 0.01
 
     def __post_init__(self):
         integer("mechanism.links", self.links, lo=2, hi=50)
         number("mechanism.link_length_cm", self.link_length_cm, lo=0, lo_open=True, unit="cm")
         number("mechanism.plate_height_cm", self.plate_height_cm, lo=0, lo_open=True, unit="cm")
+        number("mechanism.fold_limit_deg", self.fold_limit_deg, lo=0, hi=180, lo_open=True,
+               unit="deg")
+        number("mechanism.fold_stiffness", self.fold_stiffness, lo=0, lo_open=True,
+               unit="N·cm/rad")
+        number("mechanism.fold_smoothing_rad", self.fold_smoothing_rad, lo=0, hi=0.2,
+               lo_open=True, unit="rad")
 
     @property
     def passive_joints(self) -> int:

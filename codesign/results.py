@@ -247,7 +247,7 @@ def _load_solution(d: Path, s: dict):
         s["success"], s["status"], s["message"], s["verified"], s["design"], s["design_full"],
         _nan(s["cycle_displacement_cm"]), _nan(s["torque_cost_N2cm2"]), s["objective"],
         Verification.from_summary(s["verification"]), s["iterations"], s["wall_time_s"],
-        s["steps_per_cycle"], s["history"], tuple(s["starts"]),
+        s["steps_per_cycle"], s["history"], tuple(s["starts"]), tuple(s.get("optima", ())),
         trajectory=read_trajectory_csv(d / "cycle.csv") if has_cycle else None,
         warm_start=WarmStart.load(d) if has_cycle else None, problem=problem, options=options,
         provenance=s.get("provenance", {}))

@@ -4,7 +4,7 @@ The links are massless, so at every instant the generalised forces balance on ev
 coordinate (principle of virtual work, Q_k = Σ_e w_e f_e · ∂r_e/∂g_k over the Gauss points e):
 
     R_x   = s Q^medium_x + F_body(ẋ)                                   = 0   [N]
-    R_q_i = s Q^medium_q_i + τ_spring(q_i) − c_i q̇_i                     = 0   [N·cm]
+    R_q_i = s Q^medium_q_i + τ_spring(q_i) + τ_fold(q_i) − c_i q̇_i        = 0   [N·cm]
     T     = −s Q^medium_φ1                                                  [N·cm]
 
 T is the actuator torque at joint 1 (the stroke is prescribed, so the motor supplies whatever
@@ -144,6 +144,8 @@ def build_model(problem: Problem) -> Model:
     Q = P["depth_scale"] * Q
 
     tau = springs.SPRINGS[des.spring].torque(q, P, des)
+    tau = tau + springs.fold_torque(q, np.deg2rad(mech.fold_limit_deg), mech.fold_stiffness,
+                                    mech.fold_smoothing_rad)
     tau = tau + springs.damper_torque(yd[1:], P["damping"])
     eb = problem.body.drag_smoothing_cm_s
     f_body = -P["drag_N"] * yd[0] / ca.sqrt(yd[0] ** 2 + eb ** 2)

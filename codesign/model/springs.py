@@ -9,6 +9,17 @@ Smoothed ramp sp(a) = ½(a + √(a² + δ²) − δ): sp(0) = 0, sp(a) → max(a
 - ``hard_stop`` (the prior design): free for θ_low ≤ q ≤ 0, stiff K_stop outside:
   τ(q) = −K_stop sp(q) + K_stop sp(θ_low − q).
 - damper on every joint: −c q̇.
+- fold contact on every joint, whatever its spring: a link cannot pass through its neighbour.
+  Beyond |q| = q_lim (``mechanism.fold_limit_deg``, 180° where a link lies on its neighbour) a
+  stiff contact K_f (``mechanism.fold_stiffness``) pushes back:
+
+      τ_fold(q) = −K_f r(q − q_lim) + K_f r(−q_lim − q),
+      r(a) = 0 (a ≤ 0),  a²/(2δ_f) (0 < a < δ_f),  a − δ_f/2 (a ≥ δ_f).
+
+  r is C¹ and *exactly zero inside the limit*: unlike the soft-plus sp, whose tail acts before
+  the stop (sp(−a) ≈ −δ/2 + δ²/(4a), a torque of K δ²/(4a), 4.3 N·cm at 1.6° from the stop for
+  K = 5000, δ = 0.01), the contact cannot change a motion that stays inside the limit — the
+  reference's figures are unchanged to the last digit.
 Source: docs/MODEL.md (the paper's Fig. 3a–c).
 
 Adding a spring type: a torque function ``torque(q, P, design)`` over the parameter blocks ``P``
@@ -38,6 +49,17 @@ def hard_stop_torque(q, theta_low, k_stop, delta):
 
 def damper_torque(qdot, c):
     return -c * qdot
+
+
+def onset_ramp(a, delta):
+    """r(a): 0 for a ≤ 0, a²/(2δ) for 0 < a < δ, a − δ/2 beyond (C¹, exactly zero for a ≤ 0)."""
+    return ca.if_else(a <= 0, 0, ca.if_else(a < delta, a ** 2 / (2 * delta), a - delta / 2))
+
+
+def fold_torque(q, limit_rad, stiffness, delta):
+    """Contact torque [N·cm] that stops a joint at ±limit_rad (zero inside)."""
+    return -stiffness * onset_ramp(q - limit_rad, delta) + stiffness * onset_ramp(
+        -limit_rad - q, delta)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ from .design import FREE_FIELDS, DesignSpace
 from .objectives import OBJECTIVES, Objective
 from .options import SolveOptions, load_options
 from .result import CycleSolution, Verification, WarmStart
-from .solve import solve
+from .solver import solve
 from .verify import verify
 
 __all__ = ["CycleEquations", "CycleLayout", "CycleSolution", "DesignSpace", "FREE_FIELDS",

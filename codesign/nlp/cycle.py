@@ -3,7 +3,9 @@
 Unknowns (a named layout, :class:`CycleLayout`): the states Y = (x, q) at t_0..t_N (ny × (N+1))
 and the scaled velocities Vs (ny × N), v_k = σ ∘ Vs_k with σ = (2 ω n L, 4ω, …, 4ω),
 ω = 2A/T the stroke rate. The joint NLP bounds |Vs_x| ≤ 1 (the body no faster than twice the
-appendage's tip speed), |Vs_q| ≤ 3 (joint rates ≤ 12ω) and |q| ≤ π. Equations C(w, d) = 0:
+appendage's tip speed), |Vs_q| ≤ 3 (joint rates ≤ 12ω) and |q| ≤ fold limit + 10° (the fold
+contact of the model stops a joint at its limit; the bound is never active at a physical
+cycle). Equations C(w, d) = 0:
 
     x_0 = 0
     Y_k − Y_{k−1} − h σ∘Vs_k = 0                       k = 1..N   (implicit Euler)
@@ -33,6 +35,9 @@ from ..cache import DEFAULT
 from ..compile import native
 from ..model import build_model, stroke_grid, structure_key
 from .design import DesignSpace
+
+
+FOLD_MARGIN = np.deg2rad(10.0)   # the joint NLP's |q| bound beyond the fold limit [rad]
 
 
 @dataclass(frozen=True)
@@ -82,9 +87,12 @@ class _CycleFunctions:
         reach = problem.mechanism.links * problem.mechanism.link_length_cm
         self.vscale = np.r_[2 * omega * reach, np.full(m, 4 * omega)]
         # bounds of the joint NLP: |ẋ| ≤ 2 × tip speed, |q̇| ≤ 12ω (soft distal joints reach
-        # ~4.5ω), |q| ≤ π. They only keep IPOPT's trial points out of the saturated regime.
+        # ~4.5ω); they only keep IPOPT's trial points out of the saturated regime. |q| is
+        # stopped physically by the fold contact (model.springs); the bound sits FOLD_MARGIN
+        # beyond it (a penetration of 10° would take K_f·0.17 rad = 870 N·cm at 5000 N·cm/rad)
+        # and is never active at a physical cycle.
         self.vs_bound = np.r_[1.0, np.full(m, 3.0)]
-        self.q_bound = np.pi
+        self.q_bound = np.deg2rad(problem.mechanism.fold_limit_deg) + FOLD_MARGIN
         npar = model.layout.size
 
         yp, y, vs = (ca.SX.sym(n, ny) for n in ("yp", "y", "vs"))

@@ -199,9 +199,13 @@ def _build(objective, nd: int, ipopt_opts: dict, warm: bool):
     nlp = {"x": D, "p": P, "f": objective.cost(F, P[:2])}
     if objective.constrained:
         nlp["g"] = objective.constraint(F, P[:2]) - P[2]
+    # bound_push/bound_frac: IPOPT moves a start within 1e-2 of a bound inside by default — a
+    # start with k− = 2.48 of [0, 700] became 7.0, and the solve returned 5.107 cm/cycle from a
+    # start worth 5.43; with 1e-6 it starts where it was asked to and reached 5.926 (measured).
     opts = {"show_eval_warnings": False, "print_time": False,
             "ipopt": {"tol": 1e-9, "acceptable_tol": 1e-7, "max_iter": 200, "print_level": 0,
-                      "sb": "yes", "mu_init": 1e-3, "nlp_scaling_method": "none", **ipopt_opts}}
+                      "sb": "yes", "mu_init": 1e-3, "nlp_scaling_method": "none",
+                      "bound_push": 1e-6, "bound_frac": 1e-6, **ipopt_opts}}
     if warm:
         opts["ipopt"].update({"warm_start_init_point": "yes", "mu_init": 1e-6,
                               "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9})

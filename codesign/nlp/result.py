@@ -114,7 +114,8 @@ class CycleSolution:
     wall_time_s: float
     steps_per_cycle: int
     history: dict                 # per outer iteration: objective, inf_pr, inf_du
-    starts: tuple                 # per start: design, Δx, status
+    starts: tuple                 # per start: where from, its design and figures, its optimum
+    optima: tuple = ()            # distinct local optima reached: design, Δx, ⟨T²⟩, starts
     trajectory: object = field(default=None, repr=False)    # the cycle (simulate.Trajectory)
     warm_start: WarmStart | None = field(default=None, repr=False)
     problem: object = field(default=None, repr=False)
@@ -133,6 +134,7 @@ class CycleSolution:
             "verification": None if self.verification is None else self.verification.summary(),
             "iterations": self.iterations, "wall_time_s": self.wall_time_s,
             "steps_per_cycle": self.steps_per_cycle, "starts": list(self.starts),
+            "optima": list(self.optima),
             "history": self.history,
             "options": None if self.options is None else self.options.to_dict(),
             "provenance": self.provenance,

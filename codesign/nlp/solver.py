@@ -35,14 +35,22 @@ SUCCESS = ("Solve_Succeeded",)
 
 
 def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart | None = None,
-          progress=None, executor=None, cache=None) -> CycleSolution:
+          starts=(), progress=None, executor=None, cache=None) -> CycleSolution:
     """Co-design ``problem``: choose ``options.free`` and the periodic cycle for the objective.
+
+    The problem's own design is the first start; ``options.multistart`` seeded Latin-hypercube
+    designs follow, then ``starts`` (designs as ``{name: value}`` in field units, e.g. another
+    solution's ``design``). The best start's optimum is polished by the joint NLP. A solve never
+    passes off a design worse than one it has evaluated (a start, or another start's optimum):
+    if the polished design is worse than the best seen by more than 1e-7 of the scaled
+    objective (the joint NLP's tolerance is 1e-8), ``success`` is False and the status
+    ``worse_than_seen`` names that design.
 
     warm_start : a :class:`WarmStart` of an earlier solve with the same free variables and grid
         (``sol.warm_start`` or ``WarmStart.load(dir)``): its design, cycle and design-bound
         multipliers start the feasible path (IPOPT warm-start options), with no multistart.
     progress(msg) : called with one-line progress messages.
-    executor : runs the multistart's further starts (``map``); default: in this process, in turn.
+    executor : runs the further starts (``map``); default: in this process, in turn.
     cache : where built functions live (default :data:`codesign.cache.DEFAULT`).
     """
     t0 = time.perf_counter()
@@ -56,23 +64,27 @@ def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart
     init = _initial(problem, options, space, eq, warm_start, say)
     if isinstance(init, str):
         return _failure(problem, options, space, eq, "initial_simulation_failed", init, t0)
-    w_init, d_user, F0, red_warm, starts = init
+    w_init, d_user, F0, red_warm, all_starts = init
+    all_starts += [(np.clip(space.scaled([st[n] for n in space.names]), 0, 1), "given")
+                   for st in starts]
     red = feasible_path.FeasiblePath(eq, w_init, problem)
     F_start = red.eval(d_user)[0]
     if not np.all(np.isfinite(F_start)):
         return _failure(problem, options, space, eq, "initial_cycle_failed",
-                        "the periodic cycle of the starting design did not solve, or lies outside "
-                        "the joint NLP's bounds (|q| <= 180 deg, |body speed| <= 2x tip speed, "
-                        "joint rates <= 12x the stroke rate)", t0)
+                        f"the periodic cycle of the starting design did not solve, or lies outside "
+                        f"the joint NLP's bounds (|q| <= fold limit "
+                        f"{problem.mechanism.fold_limit_deg:g} + 10 deg, |body speed| <= 2x tip "
+                        f"speed, joint rates <= 12x the stroke rate)", t0)
     F0 = F_start if F0 is None else F0
     ctx = _Context(problem, options, eq, F0, cache)
-    results = _run_starts(ctx, red, starts, red_warm, say, executor, w_init)
+    results = _run_starts(ctx, red, all_starts, red_warm, say, executor, w_init)
     best = min(results, key=ctx.rank)
     if best["w"] is None:
         return _failure(problem, options, space, eq, "reduced_failed",
                         "no start reached a solvable periodic cycle", t0)
     out = _polish(ctx, best, say)
-    return _solution(ctx, out, best, results, warm_start is not None, t0)
+    seen = min(results + [r["seed"] for r in results], key=ctx.rank)
+    return _solution(ctx, out, best, seen, results, t0)
 
 
 class _Context:
@@ -107,13 +119,14 @@ def _initial(problem, options, space, eq, warm_start, say):
         red_warm = (lxd, lg_c if constrained else None) if lxd.size == space.size else None
         say("warm start: the saved design, cycle and multipliers start the feasible-path phase")
         return np.asarray(warm_start.w, float), d_user, np.asarray(warm_start.F0), red_warm, \
-            [d_user]
+            [(d_user, "warm start")]
     d_user = space.start(problem)
     say(f"limit cycle of the starting design ({N} steps/cycle)")
     lc = limit_cycle(problem, steps_per_cycle=N, p=space.p_of(d_user), max_cycles=300, tol=1e-8)
     if not lc.last.success:
         return lc.message
-    starts = [d_user] + _lhs(options.multistart, space.size, np.random.default_rng(options.seed))
+    starts = [(d_user, "start")] + [(d, "multistart") for d in _lhs(
+        options.multistart, space.size, np.random.default_rng(options.seed))]
     return eq.guess_from_trajectory(lc.last.trajectory), d_user, None, None, starts
 
 
@@ -126,13 +139,19 @@ def _lhs(n: int, nd: int, rng) -> list:
 
 
 def _one_start(ctx: _Context, red, d_start, warm, label) -> dict:
+    """The feasible path from d_start; its result, and under ``seed`` the start itself (so the
+    best design evaluated can be chosen even where IPOPT ended worse)."""
+    F0, g0, lam0, w0 = red.eval(np.asarray(d_start, float))
+    seed = dict(d=np.asarray(d_start, float), F=F0, grad=g0, lam=lam0, w=w0,
+                mu=np.zeros(int(ctx.objective.constrained)), status="start", iters=0, hist={},
+                label=f"{label} (its starting design)", start=ctx.eq.space.as_dict(d_start))
     d_opt, st, mu = feasible_path.run(ctx.eq, red, ctx.objective, d_start, ctx.scales,
                                       ctx.bound, dict(ctx.options.ipopt), warm=warm,
                                       cache=ctx.cache)
     F, grad, lam, w = red.eval(d_opt)
     return dict(d=d_opt, F=F, grad=grad, lam=lam, w=w, mu=mu, status=st["return_status"],
                 iters=st["iter_count"], hist=st.get("iterations", {}), label=label,
-                start=ctx.eq.space.as_dict(d_start), fallbacks=red.fallbacks)
+                start=ctx.eq.space.as_dict(d_start), fallbacks=red.fallbacks, seed=seed)
 
 
 def _start_task(args) -> dict:
@@ -145,22 +164,21 @@ def _start_task(args) -> dict:
 
 
 def _run_starts(ctx, red, starts, red_warm, say, executor, w_init) -> list:
-    label0 = "warm start" if red_warm is not None else "start"
     results = []
     say(f"start 1/{len(starts)}: feasible-path IPOPT over {ctx.eq.space.size} variables")
-    results.append(_one_start(ctx, red, starts[0], red_warm, label0))
+    results.append(_one_start(ctx, red, starts[0][0], red_warm, starts[0][1]))
     rest = starts[1:]
     if executor is None:
-        for i, ds in enumerate(rest):
-            say(f"start {i + 2}/{len(starts)}: feasible-path IPOPT")
-            results.append(_one_start(ctx, red, ds, None, "multistart"))
+        for i, (ds, label) in enumerate(rest):
+            say(f"start {i + 2}/{len(starts)} ({label}): feasible-path IPOPT")
+            results.append(_one_start(ctx, red, ds, None, label))
     elif rest:
         say(f"starts 2..{len(starts)} on the executor")
-        tasks = [(ctx.problem, ctx.options, ctx.F0, w_init, ds, "multistart") for ds in rest]
+        tasks = [(ctx.problem, ctx.options, ctx.F0, w_init, ds, label) for ds, label in rest]
         results.extend(executor.map(_start_task, tasks))
     for i, r in enumerate(results):
-        say(f"start {i + 1}: {r['status']} after {r['iters']} iterations, Δx {r['F'][0]:.4f} cm, "
-            f"⟨T²⟩ {r['F'][1]:.5g} N²·cm²")
+        say(f"start {i + 1} ({r['label']}): {r['status']} after {r['iters']} iterations, "
+            f"Δx {r['F'][0]:.4f} cm, ⟨T²⟩ {r['F'][1]:.5g} N²·cm²")
     return results
 
 
@@ -202,27 +220,66 @@ def cycle_trajectory(eq: CycleEquations, w, T) -> Trajectory:
                       v=np.vstack([np.full(Y.shape[1], np.nan), V]))
 
 
-def _solution(ctx: _Context, out: dict, best: dict, results: list, warm: bool, t0) -> CycleSolution:
+def distinct_optima(ctx: _Context, results: list, tol: float = 1e-3) -> list:
+    """The distinct local optima the starts reached (scaled designs within ``tol``, the same
+    figures to 1e-6 relative), best first, each with how many starts reached it."""
+    found: list = []
+    for r in sorted((r for r in results if np.isfinite(ctx.rank(r))), key=ctx.rank):
+        for o in found:
+            if np.max(np.abs(o["d"] - r["d"])) < tol and np.allclose(o["F"], r["F"], rtol=1e-6):
+                o["starts"] += 1
+                break
+        else:
+            found.append({"d": r["d"], "F": r["F"], "starts": 1})
+    return [{"design": ctx.eq.space.as_dict(o["d"]), "cycle_displacement_cm": float(o["F"][0]),
+             "torque_cost_N2cm2": float(o["F"][1]), "starts": o["starts"]} for o in found]
+
+
+SEEN_RTOL = 1e-7     # "worse than seen" beyond this share of the scaled objective
+
+
+def _seen_check(ctx: _Context, out: dict, seen: dict):
+    """(status, message) when the polished design is worse than the best design evaluated."""
+    final = ctx.rank({"w": out["w"], "F": np.array([out["dx"], out["T2"]])})
+    best = ctx.rank(seen)
+    if final <= best + SEEN_RTOL * max(1.0, abs(best)):
+        return None
+    return ("worse_than_seen",
+            f"the joint NLP ended at scaled objective {final:.9g}, worse than {best:.9g} of "
+            f"{seen['label']} (Δx {seen['F'][0]:.6g} cm, ⟨T²⟩ {seen['F'][1]:.6g} N²·cm²) at "
+            f"{ctx.eq.space.as_dict(seen['d'])}: not an optimum")
+
+
+def _solution(ctx: _Context, out: dict, best: dict, seen: dict, results: list,
+              t0) -> CycleSolution:
     eq, space, st = ctx.eq, ctx.eq.space, out["stats"]
     status = st["return_status"]
     red_iters = sum(r["iters"] for r in results)
     starts = [{"from": r["label"], "start": r["start"], "design": space.as_dict(r["d"]),
+               "start_cycle_displacement_cm": float(r["seed"]["F"][0]),
+               "start_torque_cost_N2cm2": float(r["seed"]["F"][1]),
                "cycle_displacement_cm": float(r["F"][0]), "torque_cost_N2cm2": float(r["F"][1]),
-               "status": r["status"], "iterations": r["iters"]} for r in results]
+               "status": r["status"], "iterations": r["iters"],
+               "won": r is best} for r in results]
+    message = _message(status, out["ver"])
+    worse = _seen_check(ctx, out, seen)
+    if worse is not None:
+        status, message = worse[0], worse[1] + f". {message}"
     history = {k: [float(x) for x in v] for k, v in best["hist"].items()
                if k in ("obj", "inf_pr", "inf_du")}
     ws = WarmStart(space.names, eq.N, out["w"], out["d"], out["lam_g"], out["lam_x"],
                    tuple(map(float, ctx.F0)))
     return CycleSolution(
         success=status in SUCCESS and out["ver"].verified, status=status,
-        message=_message(status, out["ver"]), verified=out["ver"].verified,
+        message=message, verified=out["ver"].verified,
         design=space.as_dict(out["d"]), design_full=design_full(ctx.problem, space, out["d"]),
         cycle_displacement_cm=out["dx"], torque_cost_N2cm2=out["T2"],
         objective=ctx.objective.name, verification=out["ver"],
         iterations={"reduced": int(red_iters), "polish": int(st["iter_count"]),
                     "total": int(red_iters + st["iter_count"])},
         wall_time_s=time.perf_counter() - t0, steps_per_cycle=eq.N, history=history,
-        starts=tuple(starts), trajectory=cycle_trajectory(eq, out["w"], out["T"]),
+        starts=tuple(starts), optima=tuple(distinct_optima(ctx, results)),
+        trajectory=cycle_trajectory(eq, out["w"], out["T"]),
         warm_start=ws, problem=ctx.problem, options=ctx.options, provenance=provenance())
 
 

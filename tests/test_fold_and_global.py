@@ -1,0 +1,76 @@
+"""One admissible set for every method (the fold contact), and a solve that never returns a
+design worse than one it has evaluated."""
+import numpy as np
+import pytest
+
+import codesign as cd
+from codesign.model import springs
+from codesign.nlp import solver as solve_module
+
+from .conftest import PROBLEMS
+
+SOFT = ["design.k_minus=10", "design.k_plus=50"]      # folds the proximal joints ~90°
+
+
+def _max_fold_deg(traj):
+    return float(np.rad2deg(np.abs(traj.q).max()))
+
+
+def test_fold_contact_is_exactly_zero_inside_the_limit_and_stiff_beyond():
+    import casadi as ca
+    q = ca.SX.sym("q")
+    f = ca.Function("f", [q], [springs.fold_torque(q, np.pi / 2, 5000.0, 0.01)])
+    inside = np.linspace(-np.pi / 2, np.pi / 2, 101)
+    assert np.all(np.asarray(f(ca.DM(inside).T)).ravel() == 0.0)       # not merely small
+    assert float(f(np.pi / 2 + 0.1)) == pytest.approx(-5000.0 * (0.1 - 0.005))
+    assert float(f(-np.pi / 2 - 0.1)) == pytest.approx(5000.0 * (0.1 - 0.005))
+    # C¹ at the onset: the torque's slope rises continuously from 0
+    assert float(f(np.pi / 2 + 0.005)) == pytest.approx(-5000.0 * 0.005 ** 2 / 0.02)
+
+
+def test_reference_figures_are_unchanged_by_the_fold_contact(reference):
+    """The reference stays inside 180° (max 68°), where the contact is exactly zero."""
+    res = cd.simulate(reference)
+    assert _max_fold_deg(res.trajectory) < 90.0
+    assert res.net_displacement_cm == pytest.approx(41.20502135096392, rel=1e-12)
+    assert res.torque_cost_N2cm2 == pytest.approx(12131.588061988834, rel=1e-12)
+
+
+@pytest.mark.parametrize("limit", [60.0, 75.0])
+def test_a_joint_pushed_against_the_fold_limit_stays_there(reference, limit):
+    soft = cd.load_problem(PROBLEMS / "reference.yaml", SOFT)
+    assert _max_fold_deg(cd.simulate(soft, cycles=3).trajectory) > limit + 10   # would fold
+    stopped = soft.replace(**{"mechanism.fold_limit_deg": limit})
+    sim = cd.simulate(stopped, cycles=3)
+    assert sim.success and _max_fold_deg(sim.trajectory) <= limit + 2.0
+    sol = cd.solve(stopped, cd.SolveOptions(free=("design.k_minus",), steps_per_cycle=200,
+                                            bounds={"design.k_minus": [0, 50]}))
+    assert sol.success, sol.message
+    assert _max_fold_deg(sol.trajectory) <= limit + 2.0           # the NLP's cycle too
+
+
+def test_a_solve_never_returns_worse_than_its_start():
+    """From a design worth 5.43 cm/cycle (an NSGA-II result; every joint within 178.4°), the
+    solve must not come back lower (it once returned 5.107 after IPOPT moved the start)."""
+    start = cd.load_problem(PROBLEMS / "reference.yaml", [
+        "design.k_plus=[659.0, 573.0, 239.7, 19.27]", "design.k_minus=[62.59, 26.31, 23.13, 2.48]"])
+    sol = cd.solve(start, cd.SolveOptions(free=("design.k_plus", "design.k_minus")))
+    assert sol.success, sol.message
+    first = sol.starts[0]
+    assert first["start_cycle_displacement_cm"] == pytest.approx(5.4303, abs=1e-3)
+    assert sol.cycle_displacement_cm >= first["start_cycle_displacement_cm"]
+
+
+def test_worse_than_seen_is_reported_not_returned_as_success(reference):
+    """The check on synthetic figures: just inside and just outside its tolerance."""
+    from codesign.nlp import CycleEquations, DesignSpace
+    opts = cd.SolveOptions(free=("design.k_minus",), steps_per_cycle=200)
+    eq = CycleEquations(reference, DesignSpace.from_problem(reference, opts), 200)
+    ctx = solve_module._Context(reference, opts, eq, np.array([4.0, 1e4]))
+    seen = {"w": np.zeros(1), "F": np.array([4.0, 1e4]), "d": np.array([0.1]), "label": "start"}
+    tol = solve_module.SEEN_RTOL * 4.0 / 4.0                 # scaled objective is −Δx/4 = −1
+    inside = {"w": np.zeros(1), "dx": 4.0 * (1 - 0.5 * tol), "T2": 1e4}
+    outside = {"w": np.zeros(1), "dx": 4.0 * (1 - 2.0 * tol), "T2": 1e4}
+    assert solve_module._seen_check(ctx, inside, seen) is None
+    status, message = solve_module._seen_check(ctx, outside, seen)
+    assert status == "worse_than_seen" and "start" in message and "k_minus" in message
