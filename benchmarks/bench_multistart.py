@@ -24,6 +24,7 @@ from codesign.nlp import DesignSpace
 
 ROOT = Path(__file__).resolve().parents[1]
 OPTS = cd.SolveOptions(free=("design.k_plus", "design.k_minus"), multistart=0)
+STEPS = 400
 
 
 def base():
@@ -31,12 +32,17 @@ def base():
         "design.k_plus=[700,700,700,700]", "design.k_minus=[100,100,100,100]"])
 
 
+def _set_steps(n):
+    global STEPS
+    STEPS = n
+
+
 def one(d):
     problem = base()
     space = DesignSpace.from_problem(problem, OPTS)
     start = problem.replace(**space.overrides(d))
     t0 = time.perf_counter()
-    sol = cd.solve(start, OPTS)
+    sol = cd.solve(start, OPTS.replace(steps_per_cycle=STEPS))
     return dict(d_start=d, ok=sol.success, status=sol.status, dx=sol.cycle_displacement_cm,
                 t2=sol.torque_cost_N2cm2, d=sol.warm_start.d if sol.warm_start else None,
                 design=sol.design, wall=time.perf_counter() - t0)
@@ -47,12 +53,15 @@ def main():
     ap.add_argument("--starts", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--steps", type=int, default=400, help="steps per cycle of the NLP")
     args = ap.parse_args()
+    global STEPS
+    STEPS = args.steps
     rng = np.random.default_rng(args.seed)
     n, nd = args.starts, 8
     u = (rng.permuted(np.tile(np.arange(n), (nd, 1)), axis=1).T + rng.uniform(size=(n, nd))) / n
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as ex:
+    with ProcessPoolExecutor(args.workers, initializer=_set_steps, initargs=(args.steps,)) as ex:
         rows = list(ex.map(one, list(u)))
     wall = time.perf_counter() - t0
     optima = []

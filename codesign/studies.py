@@ -246,7 +246,7 @@ def _optimal_design(ref: Problem, quick: bool) -> dict:
     from .nlp import solve
     pr, opts = family_problem(ref, "joint-wise asymmetric")
     if quick:
-        opts = opts.replace(steps_per_cycle=200)
+        opts = opts.replace(steps_per_cycle=200, multistart=0)
     sol = solve(pr, opts)
     return {"k_plus": sol.design_full["k_plus"], "k_minus": sol.design_full["k_minus"],
             "success": sol.success, "status": sol.status, "verified": sol.verified,
@@ -376,7 +376,7 @@ def joint_wise(ref: Problem, quick=False) -> StudyOutput:
         pr, opts = family_problem(ref, fam)
         if quick:
             pr = pr.replace(**{"simulation.steps_per_cycle": 200})
-            opts = opts.replace(steps_per_cycle=200)
+            opts = opts.replace(steps_per_cycle=200, multistart=0)
         sol = solve(pr, opts)
         de = evolutionary_baseline(pr, opts.free, generations=3 if quick else 200,
                                    population=8 if quick else None, seed=0)

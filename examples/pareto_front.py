@@ -24,11 +24,14 @@ ROOT = Path(__file__).resolve().parents[1]
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--points", type=int, default=6, help="points per front (>= 2)")
 ap.add_argument("--steps", type=int, default=400, help="time steps per cycle of the NLP")
+ap.add_argument("--multistart", type=int, default=cd.SolveOptions().multistart,
+                help="further seeded starts of each cold solve")
 ap.add_argument("--out", default=str(ROOT / "results" / "example_front"))
 args = ap.parse_args()
 
 problem = cd.load_problem(ROOT / "problems" / "reference.yaml")
-options = cd.SolveOptions(free=("design.k_minus",), steps_per_cycle=args.steps)
+options = cd.SolveOptions(free=("design.k_minus",), steps_per_cycle=args.steps,
+                          multistart=args.multistart)
 
 uniform = cd.pareto_front(problem, options, points=args.points,
                           progress=lambda msg: print("[uniform]", msg))

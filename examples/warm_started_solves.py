@@ -17,12 +17,15 @@ ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--drags", default="0,2,4,6", help="body drags F_b [N], comma-separated")
 ap.add_argument("--free", action="append", default=None, help="design field(s) to optimise")
 ap.add_argument("--steps", type=int, default=400, help="time steps per cycle of the NLP")
+ap.add_argument("--multistart", type=int, default=cd.SolveOptions().multistart,
+                help="further seeded starts of each cold solve")
 args = ap.parse_args()
 
 problem = cd.load_problem(ROOT / "problems" / "reference.yaml",
                           ["design.k_minus=[100,100,100,100]"])
 options = cd.SolveOptions(free=tuple(args.free or ["design.k_minus"]),
-                          steps_per_cycle=args.steps)
+                          steps_per_cycle=args.steps,
+                          multistart=args.multistart)
 
 print(f"{'F_b [N]':>8} {'cold it':>8} {'warm it':>8} {'cold [s]':>9} {'warm [s]':>9} "
       f"{'Δx [cm/cycle]':>14}  status, design")

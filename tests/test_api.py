@@ -17,7 +17,7 @@ from codesign.simulate import limit_cycle
 from .conftest import PROBLEMS, ROOT
 
 REF = str(PROBLEMS / "reference.yaml")
-UNIFORM = cd.SolveOptions(free=("design.k_minus",), steps_per_cycle=200)
+UNIFORM = cd.SolveOptions(multistart=0, free=("design.k_minus",), steps_per_cycle=200)
 
 
 def _json(path):
@@ -50,11 +50,15 @@ def test_load_result_of_a_simulate_bundle(tmp_path, capsys):
 
 def test_load_result_of_a_solve_bundle_and_its_warm_start(tmp_path, capsys):
     out = tmp_path / "sol"
-    assert main(["solve", REF, "--set", "codesign.steps_per_cycle=200", "--out", str(out)]) == 0
+    assert main(["solve", REF, "--set", "codesign.steps_per_cycle=200", "--multistart", "2",
+                 "--out", str(out)]) == 0
     sol = cd.load_result(out)
     assert isinstance(sol, cd.CycleSolution) and sol.success
     assert _as_written(sol.summary()) == _json(out / "solution.json")
-    assert sol.options == cd.load_options(REF, ["codesign.steps_per_cycle=200"])
+    assert sol.options == cd.load_options(REF, ["codesign.steps_per_cycle=200",
+                                                "codesign.multistart=2"])
+    assert len(sol.starts) == 3 and sum(s["won"] for s in sol.starts) == 1
+    assert sum(o["starts"] for o in sol.optima) == 3         # every start is in an optimum
     again = cd.solve(sol.problem, sol.options, warm_start=sol.warm_start)
     assert again.success and again.iterations["total"] <= 2
     assert again.cycle_displacement_cm == pytest.approx(sol.cycle_displacement_cm, rel=1e-8)
@@ -62,7 +66,8 @@ def test_load_result_of_a_solve_bundle_and_its_warm_start(tmp_path, capsys):
 
 def test_load_result_of_a_pareto_bundle(tmp_path, capsys):
     out = tmp_path / "front"
-    main(["pareto", REF, "--points", "3", "--set", "codesign.steps_per_cycle=200", "--no-plot",
+    main(["pareto", REF, "--points", "3", "--set", "codesign.steps_per_cycle=200", "--set",
+          "codesign.multistart=0", "--no-plot",
           "--out", str(out)])
     front = cd.load_result(out)
     assert isinstance(front, cd.ParetoFront) and len(front.points) == 3
@@ -130,7 +135,7 @@ def test_constrained_forms_hold_their_constraint(reference):
 
 
 def test_options_replace_drops_a_constraint_the_new_objective_does_not_use():
-    o = cd.SolveOptions(free=("design.k_minus",), torque_budget_N2cm2=8000)
+    o = cd.SolveOptions(multistart=0, free=("design.k_minus",), torque_budget_N2cm2=8000)
     assert o.objective == "max_displacement_within_budget"
     assert o.replace(objective="min_torque_cost").torque_budget_N2cm2 is None
     with pytest.raises(cd.ProblemError, match=r"codesign\.torque_budget_N2cm2: required by "
@@ -158,8 +163,8 @@ def test_multistart_on_an_executor_matches_in_process(reference):
 
 @pytest.mark.parametrize("script,args", [
     ("inspect_model.py", []),
-    ("warm_started_solves.py", ["--drags", "0,2", "--steps", "100"]),
-    ("pareto_front.py", ["--points", "3", "--steps", "100"]),
+    ("warm_started_solves.py", ["--drags", "0,2", "--steps", "100", "--multistart", "0"]),
+    ("pareto_front.py", ["--points", "3", "--steps", "100", "--multistart", "0"]),
 ])
 def test_examples_run(tmp_path, script, args):
     out = ["--out", str(tmp_path / "out")] if script != "warm_started_solves.py" else []

@@ -43,7 +43,7 @@ def test_a_joint_pushed_against_the_fold_limit_stays_there(reference, limit):
     stopped = soft.replace(**{"mechanism.fold_limit_deg": limit})
     sim = cd.simulate(stopped, cycles=3)
     assert sim.success and _max_fold_deg(sim.trajectory) <= limit + 2.0
-    sol = cd.solve(stopped, cd.SolveOptions(free=("design.k_minus",), steps_per_cycle=200,
+    sol = cd.solve(stopped, cd.SolveOptions(multistart=0, free=("design.k_minus",), steps_per_cycle=200,
                                             bounds={"design.k_minus": [0, 50]}))
     assert sol.success, sol.message
     assert _max_fold_deg(sol.trajectory) <= limit + 2.0           # the NLP's cycle too
@@ -54,7 +54,7 @@ def test_a_solve_never_returns_worse_than_its_start():
     solve must not come back lower (it once returned 5.107 after IPOPT moved the start)."""
     start = cd.load_problem(PROBLEMS / "reference.yaml", [
         "design.k_plus=[659.0, 573.0, 239.7, 19.27]", "design.k_minus=[62.59, 26.31, 23.13, 2.48]"])
-    sol = cd.solve(start, cd.SolveOptions(free=("design.k_plus", "design.k_minus")))
+    sol = cd.solve(start, cd.SolveOptions(multistart=0, free=("design.k_plus", "design.k_minus")))
     assert sol.success, sol.message
     first = sol.starts[0]
     assert first["start_cycle_displacement_cm"] == pytest.approx(5.4303, abs=1e-3)
@@ -64,7 +64,7 @@ def test_a_solve_never_returns_worse_than_its_start():
 def test_worse_than_seen_is_reported_not_returned_as_success(reference):
     """The check on synthetic figures: just inside and just outside its tolerance."""
     from codesign.nlp import CycleEquations, DesignSpace
-    opts = cd.SolveOptions(free=("design.k_minus",), steps_per_cycle=200)
+    opts = cd.SolveOptions(multistart=0, free=("design.k_minus",), steps_per_cycle=200)
     eq = CycleEquations(reference, DesignSpace.from_problem(reference, opts), 200)
     ctx = solve_module._Context(reference, opts, eq, np.array([4.0, 1e4]))
     seen = {"w": np.zeros(1), "F": np.array([4.0, 1e4]), "d": np.array([0.1]), "label": "start"}
@@ -74,3 +74,17 @@ def test_worse_than_seen_is_reported_not_returned_as_success(reference):
     assert solve_module._seen_check(ctx, inside, seen) is None
     status, message = solve_module._seen_check(ctx, outside, seen)
     assert status == "worse_than_seen" and "start" in message and "k_minus" in message
+
+
+def test_global_search_is_the_default(reference):
+    """SolveOptions() runs DEFAULT_MULTISTART further seeded starts (on local processes) and
+    reports the distinct optima with how many starts reached each."""
+    from codesign.nlp.options import DEFAULT_MULTISTART
+    opts = cd.SolveOptions(free=("design.k_minus",), steps_per_cycle=200)
+    assert opts.multistart == DEFAULT_MULTISTART > 0
+    sol = cd.solve(reference, opts)
+    assert sol.success and len(sol.starts) == 1 + DEFAULT_MULTISTART
+    assert sum(o["starts"] for o in sol.optima) == len(sol.starts)
+    best = max(s["cycle_displacement_cm"] for s in sol.starts)
+    assert sol.cycle_displacement_cm >= best - 1e-9
+    assert sum(s["won"] for s in sol.starts) == 1

@@ -16,7 +16,7 @@ from .conftest import PROBLEMS
 REF = str(PROBLEMS / "reference.yaml")
 
 
-UNIFORM = SolveOptions(free=("design.k_minus",))
+UNIFORM = SolveOptions(multistart=0, free=("design.k_minus",))
 
 
 @pytest.mark.parametrize("km", [47, 100, 300])
@@ -38,7 +38,7 @@ def test_fixed_design_cycle_equals_simulator_limit_cycle(reference, km):
 def test_adjoint_gradient_matches_finite_differences(reference):
     pr = reference.replace(**{"design.k_minus": [100, 60, 40, 20],
                               "design.k_plus": [700, 500, 300, 100]})
-    space = DesignSpace.from_problem(pr, SolveOptions(free=("design.k_minus", "design.k_plus")))
+    space = DesignSpace.from_problem(pr, SolveOptions(multistart=0, free=("design.k_minus", "design.k_plus")))
     eq = CycleEquations(pr, space, 200)
     d = space.start(pr)
     lc = limit_cycle(pr, steps_per_cycle=200, tol=1e-10)
@@ -83,12 +83,12 @@ def test_design_space_errors(reference):
     sym = reference.replace(**{"design.spring": "symmetric", "design.k_plus": 100,
                                "design.k_minus": 100})
     with pytest.raises(ProblemError, match=r"free design\.k_plus \(k_minus follows it\)"):
-        DesignSpace.from_problem(sym, SolveOptions(free=("design.k_minus",)))
+        DesignSpace.from_problem(sym, SolveOptions(multistart=0, free=("design.k_minus",)))
     with pytest.raises(ProblemError, match=r"design\.spring asymmetric can free only design\.k_plus, "
                                            r"design\.k_minus, design\.damping"):
-        DesignSpace.from_problem(reference, SolveOptions(free=("design.theta_low_deg",)))
+        DesignSpace.from_problem(reference, SolveOptions(multistart=0, free=("design.theta_low_deg",)))
     with pytest.raises(ProblemError, match=r"codesign\.free\[0\]: must be one of"):
-        SolveOptions(free=["design.stiffness"])
+        SolveOptions(multistart=0, free=["design.stiffness"])
     with pytest.raises(ProblemError, match=r"codesign\.bounds\.design\.k_minus\[1\]"):
         SolveOptions(bounds={"design.k_minus": [0, 900]})
     with pytest.raises(ProblemError, match=r"codesign\.objective: must be one of max_displacement, "
@@ -122,7 +122,7 @@ def test_solve_cli_json_solution_and_warm_start(tmp_path, capsys):
         p.name for p in out.iterdir()}
     warm = WarmStart.load(out)
     assert warm.space_names == ("k_minus",) and warm.steps_per_cycle == 400
-    rc = main(["solve", REF, "--free", "design.k_minus", "--set", "body.drag_N=2",
+    rc = main(["solve", REF, "--free", "design.k_minus", "--set", "body.drag_N=2", "--multistart", "0",
                "--warm-start", str(out / "solution.npz"), "--json", "--out", str(tmp_path / "w")])
     assert rc == 0
     s2 = json.loads(capsys.readouterr().out)
@@ -132,8 +132,10 @@ def test_solve_cli_json_solution_and_warm_start(tmp_path, capsys):
 
 def test_warm_start_must_match_free_variables(tmp_path, capsys):
     out = tmp_path / "s"
-    assert main(["solve", REF, "--free", "design.k_minus", "--out", str(out)]) == 0
-    rc = main(["solve", REF, "--set", "design.k_minus=[100,100,100,100]", "--free",
+    assert main(["solve", REF, "--free", "design.k_minus", "--multistart", "0", "--out",
+                 str(out)]) == 0
+    rc = main(["solve", REF, "--set", "design.k_minus=[100,100,100,100]", "--multistart", "0",
+               "--free",
                "design.k_minus", "--warm-start", str(out), "--out", str(tmp_path / "x")])
     err = capsys.readouterr().err
     assert rc == 2 and "warm start" in err and not (tmp_path / "x").exists()
@@ -166,7 +168,7 @@ def test_exported_residual_matches_in_memory(reference, tmp_path, capsys):
 def test_symmetric_family_frees_one_stiffness_per_joint(reference):
     sym = reference.replace(**{"design.spring": "symmetric", "design.k_plus": [100.0] * 4,
                                "design.k_minus": [100.0] * 4})
-    space = DesignSpace.from_problem(sym, SolveOptions(free=("design.k_plus",)))
+    space = DesignSpace.from_problem(sym, SolveOptions(multistart=0, free=("design.k_plus",)))
     d = space.scaled([50.0, 60.0, 70.0, 80.0])
     ov = space.overrides(d)
     assert ov["design.k_minus"] == ov["design.k_plus"] == [50.0, 60.0, 70.0, 80.0]

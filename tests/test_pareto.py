@@ -39,7 +39,7 @@ def test_non_dominated_random_against_brute_force():
 
 
 def test_small_front_is_monotone(reference):
-    opts = SolveOptions(free=("design.k_minus",), steps_per_cycle=200)
+    opts = SolveOptions(multistart=0, free=("design.k_minus",), steps_per_cycle=200)
     front = pareto_front(reference, opts, points=5)
     dx, t2, ok, nd = front.arrays()
     assert ok.sum() >= 3, [(p.status, p.verified, p.message) for p in front.points]
@@ -60,7 +60,8 @@ def test_pareto_cli_marks_every_point(tmp_path, capsys):
 
     from .conftest import PROBLEMS
     rc = main(["pareto", str(PROBLEMS / "reference.yaml"), "--points", "3", "--set",
-               "codesign.steps_per_cycle=200", "--json", "--out", str(tmp_path / "p")])
+               "codesign.steps_per_cycle=200", "--set", "codesign.multistart=0", "--json",
+               "--out", str(tmp_path / "p")])
     s = json.loads(capsys.readouterr().out)
     assert len(s["points"]) == 3
     for p in s["points"]:

@@ -17,6 +17,14 @@ from . import objectives
 from .design import FREE_FIELDS
 
 
+DEFAULT_MULTISTART = 24
+"""Measured (benchmarks/bench_multistart.py, 8 free stiffnesses, N = 400): 1 of 20 seeded
+single starts reached the best known optimum (6.028 cm/cycle), 11 stopped at 5.107. With p = 0.05
+a multistart of 1 + 24 starts misses the best with probability 0.95^25 = 0.28 (one start: 0.95;
+the 5 % level would take 59). 25 local solves take about 45 s on 2 cores; a quarter of the
+paper's evolutionary budget (174 s for DE here)."""
+
+
 @dataclass(frozen=True)
 class SolveOptions:
     """How :func:`codesign.solve` co-designs a problem (every field validated on construction).
@@ -32,7 +40,9 @@ class SolveOptions:
     torque_budget_N2cm2 : ⟨T²⟩ ≤ this [N²·cm²], for the budget form.
     min_displacement_cm : Δx ≥ this [cm], for the displacement form.
     steps_per_cycle : the NLP's time grid (even).
-    multistart : extra seeded starting designs (Latin hypercube); seed : their seed.
+    multistart : extra seeded starting designs (Latin hypercube; default
+        :data:`DEFAULT_MULTISTART`, chosen from a measurement: docs/CODESIGN.md); seed : their
+        seed. They run on local processes (all cores) unless an executor is given.
     verify_rel_tol : re-simulation agreement required for ``verified`` (relative; Δx relative to
         max(|Δx|, verify_floor_cm) [cm], since a relative test of a zero displacement is void).
     ipopt : extra IPOPT options, passed through to both IPOPT stages.
@@ -43,7 +53,7 @@ class SolveOptions:
     torque_budget_N2cm2: float | None = None
     min_displacement_cm: float | None = None
     steps_per_cycle: int = 400
-    multistart: int = 0
+    multistart: int = DEFAULT_MULTISTART
     seed: int = 0
     verify_rel_tol: float = 0.01
     verify_floor_cm: float = 0.01

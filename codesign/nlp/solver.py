@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from ..cache import DEFAULT
+from ..executor import SerialExecutor, local_executor
 from ..results import provenance
 from ..simulate import Trajectory, limit_cycle
 from ..validate import ProblemError
@@ -50,7 +51,8 @@ def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart
         (``sol.warm_start`` or ``WarmStart.load(dir)``): its design, cycle and design-bound
         multipliers start the feasible path (IPOPT warm-start options), with no multistart.
     progress(msg) : called with one-line progress messages.
-    executor : runs the further starts (``map``); default: in this process, in turn.
+    executor : runs the further starts (``map``); default: local processes on all cores
+        (``codesign.executor.SerialExecutor()`` for this process, in turn).
     cache : where built functions live (default :data:`codesign.cache.DEFAULT`).
     """
     t0 = time.perf_counter()
@@ -168,14 +170,15 @@ def _run_starts(ctx, red, starts, red_warm, say, executor, w_init) -> list:
     say(f"start 1/{len(starts)}: feasible-path IPOPT over {ctx.eq.space.size} variables")
     results.append(_one_start(ctx, red, starts[0][0], red_warm, starts[0][1]))
     rest = starts[1:]
-    if executor is None:
+    if isinstance(executor, SerialExecutor):
         for i, (ds, label) in enumerate(rest):
             say(f"start {i + 2}/{len(starts)} ({label}): feasible-path IPOPT")
             results.append(_one_start(ctx, red, ds, None, label))
     elif rest:
-        say(f"starts 2..{len(starts)} on the executor")
+        say(f"starts 2..{len(starts)} on {'the executor' if executor else 'local processes'}")
         tasks = [(ctx.problem, ctx.options, ctx.F0, w_init, ds, label) for ds, label in rest]
-        results.extend(executor.map(_start_task, tasks))
+        with local_executor(executor, tasks=len(tasks)) as ex:
+            results.extend(ex.map(_start_task, tasks))
     for i, r in enumerate(results):
         say(f"start {i + 1} ({r['label']}): {r['status']} after {r['iters']} iterations, "
             f"Δx {r['F'][0]:.4f} cm, ⟨T²⟩ {r['F'][1]:.5g} N²·cm²")
