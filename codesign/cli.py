@@ -71,13 +71,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_problem_args(f)
     f.add_argument("--points", type=int, default=10)
     f.add_argument("--quick", action="store_true", help="4 points per front, 7 hard-stop angles")
-    b = sub.add_parser("baseline", help="the paper's evolutionary search (differential evolution)")
+    b = sub.add_parser("baseline", help="evolutionary baselines: the paper's single-objective "
+                                        "search (DE) or NSGA-II's front (pymoo)")
     _add_problem_args(b)
     b.add_argument("--free", action="append", default=[], metavar="dotted.key")
-    b.add_argument("--generations", type=int, default=200)
+    b.add_argument("--method", choices=["de", "nsga2"], default="de",
+                   help="de: differential evolution on the third-cycle Δx (default); nsga2: "
+                        "pymoo's NSGA-II on (Δx, <T^2>) of the third cycle, front re-evaluated "
+                        "on the limit cycle")
+    b.add_argument("--generations", type=int, default=200, help="default: 200 (the paper's)")
     b.add_argument("--population", type=int, default=None,
                    help="default: the paper's min(max(10·nvars, 40), 100)")
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     b.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     st = sub.add_parser("study", help="one of the paper's studies: CSV + PNG + summary.md")
     st.add_argument("name", help="stiffness-sweep, joint-wise, torque-cost, body-drag, "
@@ -322,6 +327,61 @@ def cmd_fronts(args) -> int:
     return 0
 
 
+def _reevaluate(args):
+    """Limit-cycle (Δx, ⟨T²⟩) of one design (a picklable task)."""
+    from .simulate import limit_cycle
+    problem, overrides, N = args
+    lc = limit_cycle(problem.replace(**overrides), steps_per_cycle=N)
+    return lc.cycle_displacement_cm, lc.torque_cost_N2cm2, lc.converged
+
+
+def cmd_baseline_nsga2(args, problem, options) -> int:
+    from . import results
+    from .baselines import hypervolume, nsga2_baseline
+    from .executor import local_executor
+    from .nlp.design import DesignSpace
+    res = nsga2_baseline(problem, options.free, generations=args.generations,
+                         population=args.population, seed=args.seed, workers=args.workers,
+                         progress=lambda m: print(f"[nsga2] {m}", file=sys.stderr, flush=True))
+    space = DesignSpace.from_problem(problem, options)
+    tasks = [(problem, space.overrides(d), options.steps_per_cycle) for d in res.d]
+    with local_executor(None, args.workers, tasks=len(tasks)) as ex:
+        lcs = list(ex.map(_reevaluate, tasks))
+    rows = [{"design": des, "third_cycle_displacement_cm": float(a),
+             "third_cycle_torque_cost_N2cm2": float(b), "cycle_displacement_cm": lc[0],
+             "torque_cost_N2cm2": lc[1], "limit_cycle_converged": lc[2]}
+            for des, a, b, lc in zip(res.designs, res.third_cycle_displacement_cm,
+                                     res.third_cycle_torque_cost_N2cm2, lcs)]
+    hv = hypervolume([r["cycle_displacement_cm"] for r in rows],
+                     [r["torque_cost_N2cm2"] for r in rows])
+    summary = {"kind": "baseline", "problem": problem.name, "method": "pymoo NSGA-II",
+               "front": rows, "hypervolume_limit_cycle": hv,
+               "hypervolume_reference": {"cycle_displacement_cm": 0.0,
+                                         "torque_cost_N2cm2": 20000.0},
+               "nfev": res.nfev, "generations": res.generations, "population": res.population,
+               "seed": args.seed, "wall_time_s": res.wall_time_s,
+               "provenance": results.provenance()}
+    out = _out_dir(args, problem, "baseline_nsga2")
+    names = list(space.names)
+    csv_rows = [[r["third_cycle_displacement_cm"], r["third_cycle_torque_cost_N2cm2"],
+                 r["cycle_displacement_cm"], r["torque_cost_N2cm2"], r["limit_cycle_converged"]]
+                + [r["design"][n] for n in names] for r in rows]
+    results.write_bundle(out, {
+        "problem.yaml": results.bundle_yaml(problem, options),
+        "baseline.json": results.to_json(summary),
+        "front.csv": results.to_csv(["third_cycle_displacement_cm",
+                                     "third_cycle_torque_cost_N2cm2", "cycle_displacement_cm",
+                                     "torque_cost_N2cm2", "limit_cycle_converged"] + names,
+                                    csv_rows)})
+    if args.json:
+        print(results.to_json(summary), end="")
+    else:
+        print(f"NSGA-II: {len(rows)} non-dominated designs after {res.nfev} simulations "
+              f"({res.wall_time_s:.1f} s); limit-cycle hypervolume {hv:.6g} cm·N²·cm² "
+              f"(reference Δx = 0, <T^2> = 20000); written to {out}/")
+    return 0
+
+
 def cmd_baseline(args) -> int:
     from . import results
     from .baselines import evolutionary_baseline
@@ -329,6 +389,14 @@ def cmd_baseline(args) -> int:
     problem, options = _load(args, require_free=True)
     if args.generations < 1:
         raise ProblemError(f"--generations: must be an integer >= 1, got {args.generations}")
+    if args.population is not None and args.population < 4:
+        raise ProblemError(f"--population: must be an integer >= 4, got {args.population}")
+    if args.seed < 0:
+        raise ProblemError(f"--seed: must be an integer >= 0, got {args.seed}")
+    if args.workers is not None and args.workers < 1:
+        raise ProblemError(f"--workers: must be an integer >= 1, got {args.workers}")
+    if args.method == "nsga2":
+        return cmd_baseline_nsga2(args, problem, options)
     res = evolutionary_baseline(problem, options.free, generations=args.generations,
                                 population=args.population, seed=args.seed,
                                 workers=args.workers,
