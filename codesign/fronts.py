@@ -6,7 +6,7 @@ Families (reference mechanism and medium):
 - symmetric: k+ = k− per joint (4 variables);
 - hard stop: θ_low (the same on every joint) swept by forward simulation, 0° to −90°.
 Every figure is the limit-cycle displacement per cycle and ⟨T²⟩ on the NLP's grid, divided by
-the same figures of the hard-stop design θ_low = −45° (MODEL.md's reference design).
+the same figures of the hard-stop design θ_low = −45° (docs/MODEL.md's reference design).
 """
 from __future__ import annotations
 

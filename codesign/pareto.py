@@ -6,7 +6,10 @@ between them ``points − 2`` budgets ε, evenly spaced in ⟨T²⟩, each solve
     max Δx  subject to  ⟨T²⟩ ≤ ε,
 
 from the highest budget down, each warm-started from its neighbour's solution (design, cycle and
-multipliers); a point whose warm solve fails is retried cold from the problem's own design.
+multipliers); a point whose warm solve fails is retried cold from the problem's own design. A
+point whose budget is slack (⟨T²⟩ below it: a local optimum, a hole in the front) is solved again
+from its neighbours' designs on both sides and from the ends' multistart optima; the better
+answer stays, and each point says which start won. Exact repeats are dropped.
 Every point is verified by re-simulation (see :mod:`codesign.nlp.verify`). Failed or unverified
 points stay in the table, flagged; the non-dominated filter runs over the verified points only.
 The objective of each point is set on the :class:`~codesign.nlp.SolveOptions`, never on the
@@ -60,6 +63,7 @@ class ParetoPoint:
     wall_time_s: float
     message: str
     non_dominated: bool = False
+    start: str = ""                 # which start won: "warm", "cold", "retry: <from where>"
 
     def row(self) -> dict:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -99,11 +103,57 @@ class ParetoFront:
         return dx, t2, ok, nd
 
 
-def _point(sol, kind, budget, warm, t0) -> ParetoPoint:
+def _point(sol, kind, budget, warm, t0, start=None) -> ParetoPoint:
+    won = next((s["from"] for s in sol.starts if s.get("won")), "")
     return ParetoPoint(budget, kind, sol.success, sol.status, sol.verified, warm,
                        sol.cycle_displacement_cm, sol.torque_cost_N2cm2, sol.design,
                        sol.design_full, sol.iterations["total"], time.perf_counter() - t0,
-                       sol.message)
+                       sol.message, start=start or ("warm" if warm else won or "cold"))
+
+
+SLACK_RTOL = 1e-4     # a budget point with ⟨T²⟩ below (1 − this) × budget is a local optimum
+
+
+def _slack(p: ParetoPoint) -> bool:
+    return (p.kind == "budget" and p.success and
+            p.torque_cost_N2cm2 < (1 - SLACK_RTOL) * p.budget_N2cm2)
+
+
+def _fill_holes(run, out: list, end_optima: list, say) -> list:
+    """Re-solve every budget point whose budget is slack (a local optimum left a hole) from the
+    designs of its verified neighbours on both sides and the ends' multistart optima; keep the
+    better of the two (more Δx within the budget)."""
+    out = list(out)
+    for i, p in enumerate(out):
+        if not _slack(p):
+            continue
+        starts = [q.design for j, q in enumerate(out) if abs(j - i) == 1 and q.success
+                  and q.verified and q.design] + list(end_optima)
+        if not starts:
+            continue
+        t0 = time.perf_counter()
+        sol = run("max_displacement_within_budget", p.budget_N2cm2, None, starts)
+        say(f"  budget {p.budget_N2cm2:.5g} was slack (⟨T²⟩ {p.torque_cost_N2cm2:.5g}): retried "
+            f"from {len(starts)} designs → Δx {sol.cycle_displacement_cm:.4f} cm "
+            f"({sol.status}, verified={sol.verified})")
+        if sol.success and sol.verified and sol.cycle_displacement_cm > p.cycle_displacement_cm:
+            won = next((s["from"] for s in sol.starts if s.get("won")), "start")
+            out[i] = _point(sol, "budget", p.budget_N2cm2, False, t0,
+                            start=f"retry: {won}")
+    return out
+
+
+def _without_duplicates(points: list) -> tuple[list, int]:
+    """The points with exact repeats (the same design and figures) dropped, first kept."""
+    kept: list = []
+    for p in points:
+        same = [q for q in kept if q.design and q.design.keys() == p.design.keys()
+                and all(abs(q.design[k] - p.design[k]) <= 1e-6 * max(1.0, abs(q.design[k]))
+                        for k in p.design)
+                and abs(q.cycle_displacement_cm - p.cycle_displacement_cm) <= 1e-9]
+        if not same:
+            kept.append(p)
+    return kept, len(points) - len(kept)
 
 
 def front_rows(front: ParetoFront):
@@ -112,10 +162,11 @@ def front_rows(front: ParetoFront):
     for p in front.points:
         names += [n for n in p.design if n not in names]
     header = ["kind", "budget_N2cm2", "cycle_displacement_cm", "torque_cost_N2cm2", "status",
-              "verified", "non_dominated", "warm", "iterations", "wall_time_s"] + names
+              "verified", "non_dominated", "warm", "start", "iterations", "wall_time_s"] + names
     rows = [[p.kind, p.budget_N2cm2 if p.budget_N2cm2 is not None else float("nan"),
              p.cycle_displacement_cm, p.torque_cost_N2cm2, p.status, p.verified, p.non_dominated,
-             p.warm, p.iterations, p.wall_time_s] + [p.design.get(n, float("nan")) for n in names]
+             p.warm, p.start, p.iterations, p.wall_time_s] +
+            [p.design.get(n, float("nan")) for n in names]
             for p in front.points]
     return header, rows
 
@@ -128,10 +179,12 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
     say = progress or (lambda msg: None)
     t_all = time.perf_counter()
 
-    def run(objective, budget=None, warm_start=None):
+    def run(objective, budget=None, warm_start=None, starts=()):
         opts = options.replace(objective=objective, torque_budget_N2cm2=budget,
                                min_displacement_cm=None)
-        return solve(problem, opts, warm_start=warm_start, cache=cache)
+        if starts:
+            opts = opts.replace(multistart=0)
+        return solve(problem, opts, warm_start=warm_start, starts=starts, cache=cache)
 
     t0 = time.perf_counter()
     top = run("max_displacement")
@@ -162,6 +215,10 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
                 f"{'warm' if used_warm else 'cold'}, {sol.iterations['total']} it)")
             prev = sol if sol.success else prev
     out.append(low_point)
+    out = _fill_holes(run, out, [o["design"] for o in top.optima + low.optima], say)
+    out, dropped = _without_duplicates(out)
+    if dropped:
+        say(f"{dropped} duplicated point(s) dropped (the same design and figures)")
     return ParetoFront(problem.name, tuple(options.free), tuple(_mark_non_dominated(out)),
                        time.perf_counter() - t_all, int(sum(p.iterations for p in out)),
                        problem=problem, options=options, provenance=provenance())

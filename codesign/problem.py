@@ -42,7 +42,7 @@ import yaml
 
 from .model.media import LAWS
 from .model.springs import SPRINGS
-from .validate import Number, ProblemError, build, fmt, integer, lookup, number, per_joint
+from .validate import Number, ProblemError, build, fmt, integer, load_yaml, lookup, number, per_joint
 
 __all__ = ["Problem", "ProblemError", "load_problem", "problem_from_dict", "read_problem_file",
            "split_overrides", "parse_override", "unit_of"]
@@ -303,7 +303,7 @@ def parse_override(text: str) -> tuple[str, Any]:
     if not key:
         raise ProblemError(f"--set {text}: the key before '=' is empty")
     try:
-        parsed = yaml.safe_load(value)
+        parsed = load_yaml(value)
     except yaml.YAMLError as exc:
         raise ProblemError(f"{key}: value {value!r} is not valid YAML ({exc})") from None
     return key, parsed
@@ -325,7 +325,7 @@ def read_problem_file(path: str | Path, overrides=()) -> dict:
     except OSError as exc:
         raise ProblemError(f"{path}: cannot read problem file ({exc.strerror})") from None
     try:
-        raw = yaml.safe_load(text)
+        raw = load_yaml(text)
     except yaml.YAMLError as exc:
         raise ProblemError(f"{path}: malformed YAML ({exc})") from None
     if raw is None:

@@ -33,6 +33,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .validate import load_yaml
+
 
 @functools.lru_cache(maxsize=1)
 def _git_commit() -> str | None:
@@ -204,7 +206,7 @@ def _read_json(path: Path) -> dict:
 def _bundle_problem(d: Path):
     from .nlp.options import SolveOptions
     from .problem import problem_from_dict
-    raw = yaml.safe_load((d / "problem.yaml").read_text())
+    raw = load_yaml((d / "problem.yaml").read_text())
     options = SolveOptions.from_dict(raw["codesign"]) if raw.get("codesign") else None
     return problem_from_dict(raw), options
 

@@ -16,7 +16,7 @@ Two paths evaluate the same CasADi functions (:mod:`codesign.stepper`):
    A step that cannot be recovered stops the run: the result has ``success=False`` and says at
    which step and time, and with what residual.
 
-Figures of merit (MODEL.md): net displacement over the run, displacement of every cycle
+Figures of merit (docs/MODEL.md): net displacement over the run, displacement of every cycle
 (x at cycle ends), third-cycle displacement, torque cost ⟨T²⟩ = mean of T_{n+1}² over the steps
 (the rectangle rule consistent with backward Euler) [N²·cm²], and, on request, the change of the
 figures when the step is halved.

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
+from .validate import load_yaml
+
 from .executor import local_executor
 from .problem import Problem, ProblemError
 
@@ -42,7 +44,7 @@ def parse_values(spec: str) -> list:
                        f"(step > 0, stop >= start), or a YAML list, got {spec!r}")
     if spec.startswith("["):
         try:
-            vals = yaml.safe_load(spec)
+            vals = load_yaml(spec)
         except yaml.YAMLError:
             raise bad from None
         if not isinstance(vals, list) or not vals:

@@ -98,3 +98,36 @@ def lookup(registry: dict, path: str, name: Any):
     if not isinstance(name, str) or name not in registry:
         raise ProblemError(f"{path}: must be one of {', '.join(registry)}, got {fmt(name)}")
     return registry[name]
+
+
+# ---------------------------------------------------------------------------------------------
+# YAML: numbers in scientific notation are numbers; a key given twice is an error
+import re as _re  # noqa: E402
+
+import yaml as _yaml  # noqa: E402
+
+
+class _Loader(_yaml.SafeLoader):
+    """SafeLoader that reads 1e3, 2.5E-4, 1e+20 as floats (YAML 1.1 wants a dot: "1e3" would
+    be the string '1e3') and refuses duplicate keys (YAML keeps the last one silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise _yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    _re.compile(r"""^[-+]?(?:[0-9][0-9_]*\.?[0-9_]*|\.[0-9_]+)[eE][-+]?[0-9]+$"""),
+    list("-+0123456789."))
+
+
+def load_yaml(text: str):
+    """Parse YAML text with :class:`_Loader` (raises yaml.YAMLError on bad input)."""
+    return _yaml.load(text, Loader=_Loader)

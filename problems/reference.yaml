@@ -1,4 +1,4 @@
-# The reference model of MODEL.md, exactly. Units: cm, s, N, rad.
+# The reference model of docs/MODEL.md, exactly. Units: cm, s, N, rad.
 name: reference
 mechanism:
   links: 5                 # joint 1 actuated, joints 2..5 passive

@@ -85,3 +85,34 @@ def test_fronts_quick_draws_all_families(tmp_path, capsys):
     assert all(len(v) == 4 for v in s["fronts"].values())
     assert len(s["hard_stop"]) == 7 and s["reference_cycle_displacement_cm"] > 0
     assert (tmp_path / "f" / "fronts.png").stat().st_size > 10000
+
+
+def test_front_has_no_duplicates_and_slack_points_are_retried():
+    from codesign.pareto import ParetoPoint, _fill_holes, _without_duplicates
+
+    def pt(dx, t2, budget, k, kind="budget"):
+        return ParetoPoint(budget, kind, True, "Solve_Succeeded", True, True, dx, t2,
+                           {"k_minus": k}, {}, 1, 0.1, "", start="warm")
+    a, b, c = pt(4.0, 9000, None, 90.0, "max_displacement"), pt(3.0, 5600, 7700, 60.0), \
+        pt(3.0, 5600, 5600, 60.0)
+    kept, dropped = _without_duplicates([a, b, c])
+    assert dropped == 1 and kept == [a, b]
+    calls = []
+
+    class Better:                      # what a retry returns: more Δx, at the budget
+        success = verified = True
+        status, message = "Solve_Succeeded", "ok"
+        cycle_displacement_cm, torque_cost_N2cm2 = 3.5, 7700.0
+        design, design_full = {"k_minus": 70.0}, {}
+        iterations = {"total": 5}
+        starts = ({"from": "given", "won": True},)
+
+    def run(objective, budget, warm_start, starts):
+        calls.append((objective, budget, list(starts)))
+        return Better()
+    out = _fill_holes(run, [a, b, pt(1.0, 3000, None, 20.0, "min_torque_cost")],
+                      [{"k_minus": 95.0}], lambda m: None)
+    assert len(calls) == 1 and calls[0][1] == 7700                # only the slack point
+    assert {"k_minus": 90.0} in calls[0][2] and {"k_minus": 20.0} in calls[0][2]
+    assert {"k_minus": 95.0} in calls[0][2]                        # the ends' optima too
+    assert out[1].cycle_displacement_cm == 3.5 and out[1].start == "retry: given"

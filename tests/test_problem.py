@@ -124,3 +124,22 @@ def test_replace_revalidates(reference):
     assert reference.replace(**{"body.drag_N": 2}).body.drag_N == 2
     with pytest.raises(ProblemError, match=r"body\.drag_N"):
         reference.replace(**{"body.drag_N": -2})
+
+
+@pytest.mark.parametrize("text,value", [("1e2", 100.0), ("1e+2", 100.0), ("2.5E-1", 0.25),
+                                        ("1.0e2", 100.0), ("100", 100)])
+def test_scientific_notation_is_a_number(text, value):
+    p = load_problem(PROBLEMS / "reference.yaml", [f"design.k_minus={text}"])
+    assert p.design.k_minus == value
+
+
+def test_a_budget_in_scientific_notation_is_accepted():
+    from codesign.nlp import load_options
+    o = load_options(PROBLEMS / "reference.yaml", [f"codesign.torque_budget_N2cm2={1e20!r}"])
+    assert o.torque_budget_N2cm2 == 1e20 and o.objective == "max_displacement_within_budget"
+
+
+def test_a_key_given_twice_is_an_error(tmp_path):
+    text = (PROBLEMS / "reference.yaml").read_text().replace("  k_minus: 100", "  k_minus: 100\n  k_minus: 50")
+    with pytest.raises(ProblemError, match=r"malformed YAML .*duplicate key 'k_minus'"):
+        load_problem(_write(tmp_path, text))

@@ -3,7 +3,7 @@
     φ1(t) = A · (1 − |1 − 2 frac(t/T)|)
 
 rises 0 → A over the power stroke (first half period) and falls back over the recovery stroke, at
-constant angular speed 2A/T. The reference has A = π rad, T = 60/52 s (MODEL.md).
+constant angular speed 2A/T. The reference has A = π rad, T = 60/52 s (docs/MODEL.md).
 """
 from __future__ import annotations
 
