@@ -70,7 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
     f = sub.add_parser("fronts", help="the paper's design families on one normalised figure")
     _add_problem_args(f)
     f.add_argument("--points", type=int, default=10)
-    f.add_argument("--quick", action="store_true", help="4 points per front, 7 hard-stop angles")
+    f.add_argument("--quick", action="store_true",
+                   help="4 points per front, 7 hard-stop angles, single-start solves")
     b = sub.add_parser("baseline", help="evolutionary baselines: the paper's single-objective "
                                         "search (DE) or NSGA-II's front (pymoo)")
     _add_problem_args(b)
@@ -296,6 +297,8 @@ def cmd_fronts(args) -> int:
     from .fronts import all_fronts, families_figure
     from .pareto import front_rows
     problem, options = _load(args)
+    if args.quick:
+        options = options.replace(multistart=0)
     thetas = np.linspace(0, -90, 7 if args.quick else 19)
     fam = all_fronts(problem, options, points=4 if args.quick else args.points, thetas=thetas,
                      progress=lambda m: print(f"[fronts] {m}", file=sys.stderr, flush=True))

@@ -50,9 +50,15 @@ def compiled(fun: ca.Function) -> ca.Function:
 
 def native(fun: ca.Function):
     """A callable ``f(*arrays) -> [numpy arrays]`` evaluating ``fun`` in compiled code with no
-    DM conversions (:class:`NativeFunction`), or the interpreter behind the same interface."""
+    DM conversions (:class:`NativeFunction`), or the interpreter behind the same interface.
+    ``CODESIGN_NATIVE=0`` calls the compiled code through CasADi instead (DM in, DM out: the
+    first version's path, kept as the benchmarks' baseline)."""
     lib = _library(fun)
-    return _Interpreted(fun) if lib is None else NativeFunction(fun, lib)
+    if lib is None:
+        return _Interpreted(fun)
+    if os.environ.get("CODESIGN_NATIVE", "1") in ("0", "false", "no"):
+        return _Interpreted(ca.external(fun.name(), str(lib)))
+    return NativeFunction(fun, lib)
 
 
 class _Interpreted:

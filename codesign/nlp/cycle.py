@@ -80,9 +80,8 @@ class _CycleFunctions:
         ny, m = model.ny, model.ny - 1
         self.layout = CycleLayout(ny, N)
         t, phi = stroke_grid(problem, N, 1)
-        self.t, self.phi = t, phi
+        self.t, self.phi0 = t, phi               # the problem's stroke on the grid
         self.h = h = t[1] - t[0]
-        self.rates = np.diff(phi) / h
         omega = 2 * np.deg2rad(problem.stroke.amplitude_deg) / problem.stroke.period_s
         reach = problem.mechanism.links * problem.mechanism.link_length_cm
         self.vscale = np.r_[2 * omega * reach, np.full(m, 4 * omega)]
@@ -103,27 +102,37 @@ class _CycleFunctions:
         ins = [yp, y, vs, p, ph, rt]
         self.step = ca.Function("cycle_step", ins, [g, T],
                                 ["yp", "y", "vs", "p", "phi1", "rate"], ["g", "T"])
+        # the design reaches the step through the model inputs (design.ModelInputs): p, the
+        # same at every step, with dp/dd (npar, nd); and the stroke (φ1_k, rate_k), per step,
+        # with du_k/dd (2, nd), an input of each step. Both maps are affine in d.
+        nd = space.size
         self.dp_dd = space.S * (space.to_p_units * (space.hi - space.lo))[None, :]   # (npar, nd)
         dp_dd = ca.DM(self.dp_dd)
-        jac = [ca.jacobian(g, a) for a in (yp, y, vs)] + [ca.mtimes(ca.jacobian(g, p), dp_dd)] + [
-            ca.jacobian(T, a) for a in (y, vs)] + [ca.mtimes(ca.jacobian(T, p), dp_dd)]
+        du = ca.SX.sym("du", 2, nd)
+
+        def d_of(expr):                       # ∂expr/∂d through p and the stroke
+            return (ca.mtimes(ca.jacobian(expr, p), dp_dd)
+                    + ca.mtimes(ca.jacobian(expr, ca.vertcat(ph, rt)), du))
+        jac = [ca.jacobian(g, a) for a in (yp, y, vs)] + [d_of(g)] + [
+            ca.jacobian(T, a) for a in (y, vs)] + [d_of(T)]
         # dense outputs: the blocks are scattered into the sparse Jacobian by position, and a
         # dense DM converts to numpy in one copy (a sparse one element by element)
-        self.step_jac = ca.Function("cycle_step_jac", ins, [g, T] + [ca.densify(j) for j in jac])
+        self.step_jac = ca.Function("cycle_step_jac", ins + [du],
+                                    [g, T] + [ca.densify(j) for j in jac])
         # second derivatives of ℓ_k = c T_k² / N − λ_kᵀ g_k in z_k = (yp, y, vs, d), for the
-        # exact reduced Hessian (p is affine in d, so ∂²/∂d² = dp_ddᵀ ∂²/∂p² dp_dd)
-        nd = space.size
+        # exact reduced Hessian (the inputs are affine in d: ∂²/∂d² through them only)
         dd = ca.SX.sym("dd", nd)
         lam = ca.SX.sym("lam", 2 * ny)
         cw = ca.SX.sym("c")
         pe = p + ca.mtimes(dp_dd, dd)
+        ue = ca.vertcat(ph, rt) + ca.mtimes(du, dd)
         ve = ca.DM(self.vscale) * vs
-        ge = ca.vertcat(y - yp - h * ve, model.residual(y, ve, ph, rt, pe))
-        Te = model.torque(y, ve, ph, rt, pe)
+        ge = ca.vertcat(y - yp - h * ve, model.residual(y, ve, ue[0], ue[1], pe))
+        Te = model.torque(y, ve, ue[0], ue[1], pe)
         z = ca.vertcat(yp, y, vs, dd)
         ell = cw * Te ** 2 / N - ca.dot(lam, ge)
         Hz = ca.substitute(ca.hessian(ell, z)[0], dd, ca.DM.zeros(nd))
-        self.step_hess = ca.Function("cycle_step_hess", ins + [lam, cw], [ca.densify(Hz)])
+        self.step_hess = ca.Function("cycle_step_hess", ins + [du, lam, cw], [ca.densify(Hz)])
         self._map = native(self.step.map(N))
         self._map_jac = native(self.step_jac.map(N))
         self._map_hess = native(self.step_hess.map(N))
@@ -184,16 +193,29 @@ class CycleEquations:
         fns = (cache or DEFAULT).get(key, lambda: _CycleFunctions(problem, space, int(N)))
         self.__dict__.update(vars(fns))
 
-    def _args(self, w, p):
+    def inputs(self, d):
+        """The model inputs of scaled design d on this grid (:class:`design.ModelInputs`)."""
+        return self.space.inputs(d, self.t, self.phi0)
+
+    def _args(self, w, d, with_du: bool = False):
+        """The mapped step function's inputs at (w, d): states, velocities, p per step, the
+        stroke (φ1_k, rate_k) per step and, for derivatives, du_k/dd per step (2, N·nd)."""
         L = self.layout
         Y, Vs = L.Y(w), L.Vs(w)
-        P = np.repeat(np.asarray(p, float).reshape(-1, 1), self.N, axis=1)
-        return (Y[:-1].T, Y[1:].T, Vs.T, P, self.phi[1:][None, :], self.rates[None, :])
+        u = self.inputs(d)
+        P = np.repeat(np.asarray(u.p, float).reshape(-1, 1), self.N, axis=1)
+        rates = np.diff(u.phi) / self.h
+        args = (Y[:-1].T, Y[1:].T, Vs.T, P, u.phi[1:][None, :], rates[None, :])
+        if not with_du:
+            return args
+        drate = np.diff(u.dphi_dd, axis=0) / self.h                     # (N, nd)
+        du = np.stack([u.dphi_dd[1:], drate], axis=1)                   # (N, 2, nd)
+        return args + (du.transpose(1, 0, 2).reshape(2, -1),)
 
     # -- evaluation --------------------------------------------------------------------
     def residual(self, w, d):
         """C(w, d) (n_eq,) and the torques T_k (N,)."""
-        G, T = self._map(*self._args(w, self.space.p_of(d)))
+        G, T = self._map(*self._args(w, d))
         T = T.ravel()
         L = self.layout
         Y = L.Y(w)
@@ -210,7 +232,7 @@ class CycleEquations:
         return self._last
 
     def _jacobian(self, w, d):
-        out = self._map_jac(*self._args(w, self.space.p_of(d)))
+        out = self._map_jac(*self._args(w, d, with_du=True))
         G, T, Jyp, Jy, Jvs, Jd_steps, Ty, Tvs, Td = out
         ny, N = self.layout.ny, self.N
         blocks = [B.reshape(2 * ny, N, ny).transpose(1, 0, 2).ravel() for B in (Jyp, Jy, Jvs)]
@@ -297,7 +319,7 @@ class CycleEquations:
         L, N, ny, nd = self.layout, self.N, self.layout.ny, self.space.size
         _, _, _, Jd, _ = self.jacobian(w, d)
         Z = np.vstack([-lu.solve(Jd), np.eye(nd)]) if nd else np.zeros((L.size, 0))
-        args = self._args(w, self.space.p_of(d))
+        args = self._args(w, d, with_du=True)
         out = np.empty((2, nd, nd))
         nz = 3 * ny + nd
         # z_k = (Y_{k-1}, Y_k, Vs_k, d): the rows of Z that step k's Hessian block acts on

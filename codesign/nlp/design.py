@@ -21,9 +21,24 @@ from ..validate import ProblemError
 
 
 @dataclass(frozen=True)
+class ModelInputs:
+    """What a design sets in the model, named: ``p`` (npar,), the parameter vector constant
+    over the cycle (:class:`codesign.model.ParamLayout`), and ``phi`` (N+1,), the stroke angle
+    φ1 at t_0..t_N [rad]; with their derivatives in the scaled design, ``dp_dd`` (npar, nd) and
+    ``dphi_dd`` (N+1, nd). Both maps are affine in d (their second derivatives are zero, which
+    the exact Hessians of :mod:`codesign.nlp.cycle` rely on)."""
+    p: np.ndarray
+    phi: np.ndarray
+    dp_dd: np.ndarray
+    dphi_dd: np.ndarray
+
+
+@dataclass(frozen=True)
 class FreeField:
     """A design field the co-design may choose: the parameter block it sets, its unit, the
-    factor from the field's unit to the model's (deg → rad) and its default bounds."""
+    factor from the field's unit to the model's (deg → rad) and its default bounds. Every
+    field registered here sets a block of p; a field that varies along the cycle (the stroke)
+    enters through the ``phi`` of :class:`ModelInputs` instead (its columns of dphi_dd)."""
     block: str
     unit: str
     to_p_units: float
@@ -105,6 +120,18 @@ class DesignSpace:
             val = ca.DM(self.lo) + ca.DM(self.hi - self.lo) * d
             return ca.DM(self.p_fixed) + ca.mtimes(ca.DM(self.S), ca.DM(self.to_p_units) * val)
         return self.p_fixed + self.S @ (self.to_p_units * self.value(d))
+
+    def stroke_columns(self, t) -> np.ndarray:
+        """dφ1(t_k)/dd (len(t), nd): how each variable moves the stroke on the grid t [s]. No
+        registered field moves it yet (all set p): zeros."""
+        return np.zeros((len(t), self.size))
+
+    def inputs(self, d, t, phi0) -> ModelInputs:
+        """The model inputs of scaled design d on the grid t with the problem's stroke phi0."""
+        B = self.stroke_columns(t)
+        dp_dd = self.S * (self.to_p_units * (self.hi - self.lo))[None, :]
+        return ModelInputs(self.p_of(d), np.asarray(phi0, float) + B @ np.asarray(d, float),
+                           dp_dd, B)
 
     def start(self, problem) -> np.ndarray:
         """Scaled d of the problem's own design, clipped into the bounds."""

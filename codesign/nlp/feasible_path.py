@@ -23,8 +23,11 @@ from .cycle import CycleEquations
 class FeasiblePath:
     """Memoised exact cycle solves and adjoint gradients for the feasible-path phase."""
 
-    def __init__(self, eq: CycleEquations, w0: np.ndarray, problem, max_fallback_cycles=200):
+    def __init__(self, eq: CycleEquations, w0: np.ndarray, problem, max_fallback_cycles=200,
+                 fallback_budget_cycles=3000):
         self.eq, self.problem = eq, problem
+        self.fallback_budget_cycles = fallback_budget_cycles   # all fallbacks of one start
+        self.fallback_cycles = 0          # cycles simulated by fallbacks so far
         self.anchors = [(None, w0, None)]  # (d, converged w, dw/dd), newest last
         self.cache: dict = {}
         self.lus: dict = {}
@@ -53,13 +56,18 @@ class FeasiblePath:
         return w, lu
 
     def _by_simulation(self, d, y0):
-        """The simulator's limit cycle from state y0 (at most ``max_fallback_cycles``), then
-        Newton on the periodic cycle from it: the physically reached orbit, where a design has
-        more than one."""
+        """The simulator's limit cycle from state y0 (at most ``max_fallback_cycles``, and at most
+        ``fallback_budget_cycles`` over all fallbacks of this start: a trial beyond that budget
+        fails, so a start's cost is bounded), then Newton on the periodic cycle from it: the
+        physically reached orbit, where a design has more than one."""
         eq = self.eq
+        left = self.fallback_budget_cycles - self.fallback_cycles
+        if left <= 0:                     # the cost of a start is bounded: the trial fails
+            return None, None
         self.fallbacks += 1
         lc = limit_cycle(self.problem, steps_per_cycle=eq.N, y0=y0, p=eq.space.p_of(d),
-                         max_cycles=self.max_fallback_cycles, tol=1e-6)
+                         max_cycles=min(self.max_fallback_cycles, left), tol=1e-6)
+        self.fallback_cycles += lc.cycles
         if not lc.last.success:
             return None, None
         w, _, _, lu = eq.solve_cycle(d, eq.guess_from_trajectory(lc.last.trajectory))

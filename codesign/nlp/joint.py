@@ -89,8 +89,10 @@ def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     p_fixed, scales, bound = Par[:npar], Par[npar:npar + 2], Par[npar + 2]
     val = ca.DM(eq.space.lo) + ca.DM(eq.space.hi - eq.space.lo) * D
     P = p_fixed + ca.mtimes(ca.DM(eq.space.S), ca.DM(eq.space.to_p_units) * val)
-    G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N),
-                          ca.DM(eq.phi[1:]).T, ca.DM(eq.rates).T)
+    B = eq.space.stroke_columns(eq.t)                   # the stroke's (affine) map, ModelInputs
+    PHI = ca.DM(eq.phi0) + (ca.mtimes(ca.DM(B), D) if B.any() else 0)
+    G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N), PHI[1:].T,
+                          ((PHI[1:] - PHI[:-1]) / eq.h).T)
     rows = [ca.vertcat(Y[0, 0], ca.vec(G), Y[1:, N] - Y[1:, 0])]
     if lay.running_sum:
         S = lay.get(X, "S")

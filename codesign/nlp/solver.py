@@ -143,6 +143,7 @@ def _lhs(n: int, nd: int, rng) -> list:
 def _one_start(ctx: _Context, red, d_start, warm, label) -> dict:
     """The feasible path from d_start; its result, and under ``seed`` the start itself (so the
     best design evaluated can be chosen even where IPOPT ended worse)."""
+    red.fallbacks = red.fallback_cycles = 0          # the fallback budget is per start
     F0, g0, lam0, w0 = red.eval(np.asarray(d_start, float))
     seed = dict(d=np.asarray(d_start, float), F=F0, grad=g0, lam=lam0, w=w0,
                 mu=np.zeros(int(ctx.objective.constrained)), status="start", iters=0, hist={},
@@ -153,7 +154,8 @@ def _one_start(ctx: _Context, red, d_start, warm, label) -> dict:
     F, grad, lam, w = red.eval(d_opt)
     return dict(d=d_opt, F=F, grad=grad, lam=lam, w=w, mu=mu, status=st["return_status"],
                 iters=st["iter_count"], hist=st.get("iterations", {}), label=label,
-                start=ctx.eq.space.as_dict(d_start), fallbacks=red.fallbacks, seed=seed)
+                start=ctx.eq.space.as_dict(d_start), fallbacks=red.fallbacks,
+                fallback_cycles=red.fallback_cycles, seed=seed)
 
 
 def _start_task(args) -> dict:
@@ -216,10 +218,11 @@ def _message(status: str, ver) -> str:
     return f"optimal and verified: {ver.message}"
 
 
-def cycle_trajectory(eq: CycleEquations, w, T) -> Trajectory:
+def cycle_trajectory(eq: CycleEquations, w, d, T) -> Trajectory:
     """The NLP's cycle as a :class:`Trajectory` (t_0..t_N; torque[0] and v[0] undefined)."""
     Y, V = eq.layout.Y(w), eq.layout.Vs(w) * eq.vscale
-    return Trajectory(t=eq.t, x=Y[:, 0], q=Y[:, 1:], phi1=eq.phi, torque=np.r_[np.nan, T],
+    return Trajectory(t=eq.t, x=Y[:, 0], q=Y[:, 1:], phi1=eq.inputs(d).phi,
+                      torque=np.r_[np.nan, T],
                       v=np.vstack([np.full(Y.shape[1], np.nan), V]))
 
 
@@ -263,6 +266,7 @@ def _solution(ctx: _Context, out: dict, best: dict, seen: dict, results: list,
                "start_torque_cost_N2cm2": float(r["seed"]["F"][1]),
                "cycle_displacement_cm": float(r["F"][0]), "torque_cost_N2cm2": float(r["F"][1]),
                "status": r["status"], "iterations": r["iters"],
+               "simulator_fallbacks": r["fallbacks"], "fallback_cycles": r["fallback_cycles"],
                "won": r is best} for r in results]
     message = _message(status, out["ver"])
     worse = _seen_check(ctx, out, seen)
@@ -282,7 +286,7 @@ def _solution(ctx: _Context, out: dict, best: dict, seen: dict, results: list,
                     "total": int(red_iters + st["iter_count"])},
         wall_time_s=time.perf_counter() - t0, steps_per_cycle=eq.N, history=history,
         starts=tuple(starts), optima=tuple(distinct_optima(ctx, results)),
-        trajectory=cycle_trajectory(eq, out["w"], out["T"]),
+        trajectory=cycle_trajectory(eq, out["w"], out["d"], out["T"]),
         warm_start=ws, problem=ctx.problem, options=ctx.options, provenance=provenance())
 
 
