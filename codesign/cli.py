@@ -132,6 +132,8 @@ def cmd_sweep(args) -> int:
     from . import plots, results
     from .sweep import parse_values, sweep
     problem = _load(args)[0]
+    if args.workers is not None and args.workers < 1:
+        raise ProblemError(f"--workers: must be an integer >= 1, got {args.workers}")
     values = parse_values(args.values)
     res = sweep(problem, args.param, values, workers=args.workers)
     cols = ["value", "success", "net_displacement_cm", "third_cycle_displacement_cm",
@@ -517,6 +519,11 @@ def main(argv=None) -> int:
     except ProblemError as exc:
         print(f"codesign: error: {exc}", file=sys.stderr)
         return 2
+    except (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError) as exc:
+        # a numerical failure is the computation's, not the input's: status failed, exit 3
+        print(f"codesign: failed: numerical failure in {args.command} "
+              f"({type(exc).__name__}: {exc}); nothing was written", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

@@ -1,7 +1,10 @@
 """Pareto fronts of displacement per cycle (maximised) against torque cost ⟨T²⟩ (minimised).
 
-ε-constraint method: the two ends are the unconstrained solves (maximum Δx; minimum ⟨T²⟩), and
-between them ``points − 2`` budgets ε, evenly spaced in ⟨T²⟩, each solved as
+ε-constraint method: the two ends are the unconstrained solves (maximum Δx, with the options'
+multistart; minimum ⟨T²⟩, one start: its optimum is the soft, nearly motionless limit, where a
+start costs ~17 s of slow creeping cycles and a global search buys nothing), and between them
+``points − 2`` budgets ε, evenly spaced in ⟨T²⟩, each solved (one start each; the global
+information comes from the retries below) as
 
     max Δx  subject to  ⟨T²⟩ ≤ ε,
 
@@ -119,21 +122,41 @@ def _slack(p: ParetoPoint) -> bool:
             p.torque_cost_N2cm2 < (1 - SLACK_RTOL) * p.budget_N2cm2)
 
 
-def _fill_holes(run, out: list, end_optima: list, say) -> list:
-    """Re-solve every budget point whose budget is slack (a local optimum left a hole) from the
-    designs of its verified neighbours on both sides and the ends' multistart optima; keep the
-    better of the two (more Δx within the budget)."""
-    out = list(out)
+def _dominated_by_neighbour(out: list, i: int) -> bool:
+    """Whether a verified neighbour has at least the displacement at no more torque."""
+    p = out[i]
+    return any(0 <= j < len(out) and out[j].success and out[j].verified and
+               out[j].cycle_displacement_cm > p.cycle_displacement_cm + 1e-9 and
+               out[j].torque_cost_N2cm2 <= p.torque_cost_N2cm2 for j in (i - 1, i + 1))
+
+
+def _fill_holes(run, out: list, end_optima: list, say, passes: int = 3) -> list:
+    """Re-solve every budget point whose budget is slack, or that a neighbour dominates (a local
+    optimum left a hole), from the designs of its verified neighbours on both sides and the
+    ends' multistart optima; keep the better of the two (more Δx within the budget). A point
+    that improves can expose its neighbours as holes: up to ``passes`` sweeps, until none
+    changes; each point is retried at most once."""
+    out, tried = list(out), set()
+    for _ in range(passes):
+        before = [p.cycle_displacement_cm for p in out]
+        out = _fill_pass(run, out, end_optima, say, tried)
+        if before == [p.cycle_displacement_cm for p in out]:
+            break
+    return out
+
+
+def _fill_pass(run, out: list, end_optima: list, say, tried: set) -> list:
     for i, p in enumerate(out):
-        if not _slack(p):
+        if p.kind != "budget" or i in tried or not (_slack(p) or _dominated_by_neighbour(out, i)):
             continue
+        tried.add(i)
         starts = [q.design for j, q in enumerate(out) if abs(j - i) == 1 and q.success
                   and q.verified and q.design] + list(end_optima)
         if not starts:
             continue
         t0 = time.perf_counter()
         sol = run("max_displacement_within_budget", p.budget_N2cm2, None, starts)
-        say(f"  budget {p.budget_N2cm2:.5g} was slack (⟨T²⟩ {p.torque_cost_N2cm2:.5g}): retried "
+        say(f"  budget {p.budget_N2cm2:.5g} left a hole (⟨T²⟩ {p.torque_cost_N2cm2:.5g}): retried "
             f"from {len(starts)} designs → Δx {sol.cycle_displacement_cm:.4f} cm "
             f"({sol.status}, verified={sol.verified})")
         if sol.success and sol.verified and sol.cycle_displacement_cm > p.cycle_displacement_cm:
@@ -179,10 +202,10 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
     say = progress or (lambda msg: None)
     t_all = time.perf_counter()
 
-    def run(objective, budget=None, warm_start=None, starts=()):
+    def run(objective, budget=None, warm_start=None, starts=(), single=False):
         opts = options.replace(objective=objective, torque_budget_N2cm2=budget,
                                min_displacement_cm=None)
-        if starts:
+        if starts or single:
             opts = opts.replace(multistart=0)
         return solve(problem, opts, warm_start=warm_start, starts=starts, cache=cache)
 
@@ -192,7 +215,7 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
     say(f"point 1/{points}: max Δx {top.cycle_displacement_cm:.4f} cm at ⟨T²⟩ "
         f"{top.torque_cost_N2cm2:.5g} ({top.status}, verified={top.verified})")
     t0 = time.perf_counter()
-    low = run("min_torque_cost")
+    low = run("min_torque_cost", single=True)
     say(f"point {points}/{points}: min ⟨T²⟩ {low.torque_cost_N2cm2:.5g} at Δx "
         f"{low.cycle_displacement_cm:.4f} cm ({low.status}, verified={low.verified})")
     low_point = _point(low, "min_torque_cost", None, False, t0)
@@ -204,11 +227,12 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
             t0 = time.perf_counter()
             used_warm = warm and prev is not None and prev.success
             sol = run("max_displacement_within_budget", float(b),
-                      prev.warm_start if used_warm else None)
+                      prev.warm_start if used_warm else None, single=True)
             if used_warm and not sol.success:
                 say(f"  budget {b:.5g}: warm solve {sol.status}, verified={sol.verified}; "
                     f"retrying cold")
-                sol, used_warm = run("max_displacement_within_budget", float(b)), False
+                sol, used_warm = run("max_displacement_within_budget", float(b),
+                                     single=True), False
             out.append(_point(sol, "budget", float(b), used_warm, t0))
             say(f"point {i + 2}/{points}: ⟨T²⟩ ≤ {b:.5g}: Δx {sol.cycle_displacement_cm:.4f} cm, "
                 f"⟨T²⟩ {sol.torque_cost_N2cm2:.5g} ({sol.status}, verified={sol.verified}, "

@@ -155,7 +155,9 @@ def plot_design(design_full: dict, ax=None, paper: bool = True):
     ax.set_xticks(j)
     ax.set_xlabel("passive joint (proximal → distal)")
     ax.set_ylabel("stiffness [N·cm/rad]")
-    ax.legend(fontsize=7)
+    top = max(float(np.max(kp)), float(np.max(km)), max(PAPER_K_MINUS) if paper else 0.0)
+    ax.set_ylim(0, 1.3 * top if top > 0 else 1.0)           # room for the legend above the bars
+    ax.legend(fontsize=7, loc="upper center", ncol=3)
     ax.grid(alpha=0.3, axis="y")
     return ax
 

@@ -111,12 +111,15 @@ class Stepper:
         G = G.ravel()
         for _ in range(self.max_iter):
             r = float(np.max(np.abs(G)))
-            if r <= self.tol or not np.isfinite(r):
-                return v, r
+            if r <= self.tol or not np.isfinite(r) or not np.all(np.isfinite(J)):
+                return v, r                   # converged, or nothing sound to step with
             try:
                 dv = np.linalg.solve(J, -G)
             except np.linalg.LinAlgError:
-                dv = np.linalg.lstsq(J, -G, rcond=None)[0]
+                try:
+                    dv = np.linalg.lstsq(J, -G, rcond=None)[0]
+                except np.linalg.LinAlgError:  # "SVD did not converge": a failed step
+                    return v, r
             merit = 0.5 * G @ G
             alpha = 1.0
             while alpha >= 1e-4:              # a shorter step means Newton has stalled: stop

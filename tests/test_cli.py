@@ -69,3 +69,33 @@ def test_sweep_bad_values_fail_before_running(tmp_path, capsys):
                "--out", str(tmp_path / "x")])
     assert rc == 2 and "design.k_minus" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["sweep", REF, "--param", "design.k_minus", "--values", "10", "--workers", "0"],
+     "--workers: must be an integer >= 1, got 0"),
+    (["baseline", REF, "--free", "design.k_minus", "--seed", "-1"],
+     "--seed: must be an integer >= 0, got -1"),
+    (["baseline", REF, "--free", "design.k_minus", "--population", "0"],
+     "--population: must be an integer >= 4, got 0"),
+    (["baseline", REF, "--free", "design.k_minus", "--workers", "-3"],
+     "--workers: must be an integer >= 1, got -3"),
+    (["solve", REF, "--objective", "fastest"], "codesign.objective: must be one of"),
+    (["solve", REF, "--set", "design.k_minus=1", "--set", "design.k_minus: 2"],
+     "must have the form dotted.key=VALUE"),
+])
+def test_more_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, argv, match):
+    out = tmp_path / "never"
+    rc = main(argv + ["--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and match in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_summaries_record_provenance(tmp_path, capsys):
+    out = tmp_path / "s"
+    assert main(["simulate", REF, "--set", "simulation.cycles=1", "--no-plot", "--json",
+                 "--out", str(out)]) == 0
+    prov = json.loads(capsys.readouterr().out)["provenance"]
+    assert {"codesign", "casadi", "numpy", "git_commit", "command", "utc_time"} <= set(prov)
+    assert prov["utc_time"].endswith("+00:00")

@@ -116,3 +116,13 @@ def test_front_has_no_duplicates_and_slack_points_are_retried():
     assert {"k_minus": 90.0} in calls[0][2] and {"k_minus": 20.0} in calls[0][2]
     assert {"k_minus": 95.0} in calls[0][2]                        # the ends' optima too
     assert out[1].cycle_displacement_cm == 3.5 and out[1].start == "retry: given"
+
+
+def test_a_point_a_neighbour_dominates_is_retried():
+    from codesign.pareto import ParetoPoint, _dominated_by_neighbour
+
+    def pt(dx, t2, budget):
+        return ParetoPoint(budget, "budget", True, "Solve_Succeeded", True, True, dx, t2,
+                           {"k_minus": 1.0}, {}, 1, 0.1, "")
+    out = [pt(3.0, 6000, 6000), pt(3.5, 5000, 5000)]      # more budget, less Δx: a hole
+    assert _dominated_by_neighbour(out, 0) and not _dominated_by_neighbour(out, 1)

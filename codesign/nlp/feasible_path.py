@@ -76,7 +76,10 @@ class FeasiblePath:
     def eval(self, d):
         key = np.asarray(d, float).tobytes()
         if key not in self.cache:
-            out = self._cycle(np.asarray(d, float))
+            try:
+                out = self._cycle(np.asarray(d, float))
+            except np.linalg.LinAlgError:     # a numerical failure of this trial: no cycle
+                out = None
             if out is None:
                 self.cache[key] = (np.full(2, np.nan), np.full((2, len(d)), np.nan), None, None)
             else:

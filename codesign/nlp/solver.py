@@ -33,6 +33,7 @@ from .result import CycleSolution, WarmStart
 from .verify import verify
 
 SUCCESS = ("Solve_Succeeded",)
+VIOL_TOL = 1e-6      # scaled constraint violation treated as none (the joint NLP's tol is 1e-8)
 
 
 def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart | None = None,
@@ -101,11 +102,12 @@ class _Context:
         self.bound = None if v is None else float(self.objective.bound(v, self.scales))
 
     def rank(self, r) -> float:
-        """Scaled objective plus a heavy penalty on constraint violation (lower is better)."""
+        """Scaled objective plus a heavy penalty on constraint violation beyond VIOL_TOL (lower
+        is better; a violation within IPOPT's tolerances does not count)."""
         if r["w"] is None or not np.all(np.isfinite(r["F"])):
             return math.inf
         f, viol = self.objective.value(r["F"], self.scales, self.bound)
-        return f + 1e3 * viol
+        return f + 1e3 * max(0.0, viol - VIOL_TOL)
 
 
 def _initial(problem, options, space, eq, warm_start, say):
