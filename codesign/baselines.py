@@ -31,17 +31,19 @@ def paper_population(nvars: int) -> int:
     return min(max(10 * nvars, 40), 100)
 
 
-class _Fitness:
-    """Picklable fitness: −(third-cycle displacement) [cm] of the design with scaled d.
+class _ThirdCycle:
+    """Picklable fitness of scaled design d from its third cycle from the straight start:
+    ``figures=False``: −Δx [cm] (1e3 for a failed simulation, a very bad design); ``True``:
+    (−Δx [cm], ⟨T²⟩ [N²·cm²]) ((1e3, 1e9) for a failed one).
 
     No admissibility filter: a joint cannot fold past ``mechanism.fold_limit_deg`` because the
     model's fold contact stops it, in this simulator as in the cycle NLP — both optimise the
     same physics over the same bounds."""
 
-    def __init__(self, problem: Problem, free):
+    def __init__(self, problem: Problem, free, figures: bool = False):
         from .nlp import SolveOptions
-        self.options = SolveOptions(free=tuple(free))
-        self.problem, self.free = problem, tuple(free)
+        self.problem, self.options = problem, SolveOptions(free=tuple(free))
+        self.figures = figures
         self._space = None
 
     def __call__(self, d):
@@ -50,8 +52,12 @@ class _Fitness:
             self._space = DesignSpace.from_problem(self.problem, self.options)
         res = simulate(self.problem, cycles=3, p=self._space.p_of(np.asarray(d)))
         if not res.success:
-            return 1e3                      # a failed simulation is a very bad design
-        return -res.cycle_displacement_cm[2]
+            return (1e3, 1e9) if self.figures else 1e3
+        dx = -res.cycle_displacement_cm[2]
+        if not self.figures:
+            return dx
+        N = res.steps_per_cycle
+        return (dx, float(np.mean(res.trajectory.torque[-N:] ** 2)))
 
 
 @dataclass(frozen=True)
@@ -82,7 +88,7 @@ def evolutionary_baseline(problem: Problem, free, *, generations: int = 200,
     nd = space.size
     P = population or paper_population(nd)
     popsize = math.ceil(P / nd)
-    fit = _Fitness(problem, free)
+    fit = _ThirdCycle(problem, free)
     hist = []
     t0 = time.perf_counter()
     say = progress or (lambda msg: None)
@@ -106,26 +112,6 @@ def evolutionary_baseline(problem: Problem, free, *, generations: int = 200,
 
 
 # ---------------------------------------------------------------------------------------------
-class _Figures:
-    """Picklable multi-objective fitness: (−Δx, ⟨T²⟩) of the third cycle from the straight
-    start [cm, N²·cm²]; a failed simulation scores (1e3, 1e9)."""
-
-    def __init__(self, problem: Problem, free):
-        from .nlp import SolveOptions
-        self.problem, self.options = problem, SolveOptions(free=tuple(free))
-        self._space = None
-
-    def __call__(self, d):
-        from .simulate import simulate
-        if self._space is None:
-            self._space = DesignSpace.from_problem(self.problem, self.options)
-        res = simulate(self.problem, cycles=3, p=self._space.p_of(np.asarray(d)))
-        if not res.success:
-            return (1e3, 1e9)
-        N = res.steps_per_cycle
-        return (-res.cycle_displacement_cm[2], float(np.mean(res.trajectory.torque[-N:] ** 2)))
-
-
 @dataclass(frozen=True)
 class FrontBaselineResult:
     """NSGA-II's final non-dominated set: designs (field units and scaled), third-cycle figures."""
@@ -161,7 +147,7 @@ def nsga2_baseline(problem: Problem, free, *, generations: int = 200,
     free = tuple(free)
     space = DesignSpace.from_problem(problem, SolveOptions(free=free))
     P = population or paper_population(space.size)
-    fit = _Figures(problem, free)
+    fit = _ThirdCycle(problem, free, figures=True)
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
 
