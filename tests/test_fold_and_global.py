@@ -43,7 +43,10 @@ def test_a_joint_pushed_against_the_fold_limit_stays_there(reference, limit):
     stopped = soft.replace(**{"mechanism.fold_limit_deg": limit})
     sim = cd.simulate(stopped, cycles=3)
     assert sim.success and _max_fold_deg(sim.trajectory) <= limit + 2.0
-    sol = cd.solve(stopped, cd.SolveOptions(multistart=0, free=("design.k_minus",), steps_per_cycle=200,
+    # 400 steps per cycle: at 200 this design's Δx changes by 2.5 % at half the step, beyond
+    # the 2 % that `verified` allows (1.3 % at 400)
+    sol = cd.solve(stopped, cd.SolveOptions(multistart=0, free=("design.k_minus",),
+                                            steps_per_cycle=400,
                                             bounds={"design.k_minus": [0, 50]}))
     assert sol.success, sol.message
     assert _max_fold_deg(sol.trajectory) <= limit + 2.0           # the NLP's cycle too

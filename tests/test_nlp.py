@@ -181,3 +181,16 @@ def test_changed_bounds_do_not_reuse_a_stale_solver(reference):
     assert a.success and b.success
     assert a.design["k_minus"] == pytest.approx(92.48, abs=0.05)
     assert b.design["k_minus"] == pytest.approx(80.0, abs=1e-3)     # the new upper bound is active
+
+
+def test_verified_covers_the_time_step(reference):
+    """20 steps per cycle: the NLP's own grid agrees with itself, but half the step moves Δx by
+    19 %: NOT verified, with both figures; at 400 steps the change is within 2 %."""
+    coarse = solve(reference, UNIFORM.replace(steps_per_cycle=20))
+    half = coarse.verification.at_half_step
+    assert coarse.status == "Solve_Succeeded" and not coarse.verified and not coarse.success
+    assert half["steps_per_cycle"] == 40 and half["rel_diff_displacement"] > 0.1
+    assert "at half the time step (40 steps/cycle)" in coarse.message
+    assert coarse.verification.from_straight["rel_diff_displacement"] < 1e-6   # own grid: agrees
+    fine = solve(reference, UNIFORM)
+    assert fine.verified and fine.verification.at_half_step["rel_diff_displacement"] < 0.02

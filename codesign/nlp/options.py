@@ -45,6 +45,9 @@ class SolveOptions:
         seed. They run on local processes (all cores) unless an executor is given.
     verify_rel_tol : re-simulation agreement required for ``verified`` (relative; Δx relative to
         max(|Δx|, verify_floor_cm) [cm], since a relative test of a zero displacement is void).
+    halving_rel_tol : the largest change of Δx and ⟨T²⟩ when the design is re-simulated with
+        half the time step, for ``verified`` (default 0.02: the reference's optimum changes by
+        0.83 % at 400 steps per cycle, 1.56 % at 200, 2.9 % at 100); None skips the check.
     ipopt : extra IPOPT options, passed through to both IPOPT stages.
     """
     free: tuple = ()
@@ -57,6 +60,7 @@ class SolveOptions:
     seed: int = 0
     verify_rel_tol: float = 0.01
     verify_floor_cm: float = 0.01
+    halving_rel_tol: float | None = 0.02
     ipopt: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
@@ -68,6 +72,8 @@ class SolveOptions:
         integer("codesign.seed", self.seed, lo=0)
         number("codesign.verify_rel_tol", self.verify_rel_tol, lo=0, hi=1, lo_open=True)
         number("codesign.verify_floor_cm", self.verify_floor_cm, lo=0, hi=1, unit="cm")
+        if self.halving_rel_tol is not None:
+            number("codesign.halving_rel_tol", self.halving_rel_tol, lo=0, hi=1, lo_open=True)
         if not isinstance(self.ipopt, Mapping) or not all(isinstance(k, str) for k in self.ipopt):
             raise ProblemError(f"codesign.ipopt: must be a mapping of IPOPT option names to "
                                f"values, got {fmt(self.ipopt)}")

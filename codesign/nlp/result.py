@@ -84,16 +84,19 @@ class Verification:
     from_straight: dict       # the same for the limit cycle from the straight start
     verified: bool
     message: str
+    at_half_step: dict | None = None   # the straight-start limit cycle at 2N steps per cycle
 
     def summary(self) -> dict:
         return {"verified": self.verified, "message": self.message,
-                "from_nlp_state": self.from_nlp_state, "from_straight": self.from_straight}
+                "from_nlp_state": self.from_nlp_state, "from_straight": self.from_straight,
+                "at_half_step": self.at_half_step}
 
     @staticmethod
     def from_summary(s: dict | None) -> "Verification | None":
         if s is None:
             return None
-        return Verification(s["from_nlp_state"], s["from_straight"], s["verified"], s["message"])
+        return Verification(s["from_nlp_state"], s["from_straight"], s["verified"], s["message"],
+                            s.get("at_half_step"))
 
 
 @dataclass(frozen=True)

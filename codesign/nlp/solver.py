@@ -207,7 +207,7 @@ def _polish(ctx: _Context, best: dict, say) -> dict:
     dx, T2 = eq.figures(w, T)
     say(f"joint NLP: {st['return_status']} after {st['iter_count']} iterations; verifying")
     ver = verify(ctx.problem, eq, w, d, dx, T2, ctx.options.verify_rel_tol,
-                 ctx.options.verify_floor_cm)
+                 ctx.options.verify_floor_cm, ctx.options.halving_rel_tol)
     return dict(w=w, d=d, T=T, dx=dx, T2=T2, stats=st, lam_g=lam_g, lam_x=lam_x, ver=ver)
 
 

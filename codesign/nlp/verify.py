@@ -1,10 +1,15 @@
 """Verification of a co-designed cycle by the forward simulator.
 
-The returned design is re-simulated (a) from the NLP's periodic state for one cycle and (b) from
-the straight start until the cycle repeats (:func:`codesign.simulate.limit_cycle`). It is
-``verified`` only if Δx and ⟨T²⟩ of both agree with the NLP's within ``verify_rel_tol``; the
-displacement's difference is relative to max(|Δx|, ``verify_floor_cm``) (a relative test of a
-zero displacement, e.g. of symmetric springs, is meaningless without a floor).
+The returned design is re-simulated (a) from the NLP's periodic state for one cycle, (b) from
+the straight start until the cycle repeats (:func:`codesign.simulate.limit_cycle`), and (c) as
+(b) with half the time step (twice the steps per cycle). It is ``verified`` only if Δx and ⟨T²⟩
+of (a) and (b) agree with the NLP's within ``verify_rel_tol`` and those of (c) within
+``halving_rel_tol``: re-simulating on the NLP's own grid cannot see a time step that is too
+coarse (20 steps per cycle reported 2.911 cm/cycle where 4000 give 4.004), (c) bounds that
+error. The displacement's differences are relative to max(|Δx|, ``verify_floor_cm``) (a
+relative test of a zero displacement, e.g. of symmetric springs, is meaningless without a
+floor). Measured halving changes of the uniform optimum (k− = 92.48): 0.83 % at 400 steps per
+cycle, 1.56 % at 200, 2.9 % at 100, 16 % at 20.
 """
 from __future__ import annotations
 
@@ -26,8 +31,10 @@ def _agreement(res_ok: bool, dx_sim, t2_sim, dx, T2, floor) -> dict:
             "rel_diff_torque_cost": _rel(t2_sim, T2)}
 
 
-def verify(problem, eq, w, d, dx, T2, rel_tol: float, floor_cm: float) -> Verification:
-    """Re-simulate design d (a) from the NLP's q_0 for one cycle, (b) from the straight start."""
+def verify(problem, eq, w, d, dx, T2, rel_tol: float, floor_cm: float,
+           halving_tol: float | None = None) -> Verification:
+    """Re-simulate design d (a) from the NLP's q_0 for one cycle, (b) from the straight start,
+    (c) from the straight start with half the step (skipped when halving_tol is None)."""
     p = eq.space.p_of(d)
     q0 = eq.layout.Y(w)[0]
     one = simulate(problem, steps_per_cycle=eq.N, cycles=1, y0=np.r_[0.0, q0[1:]], p=p)
@@ -42,12 +49,15 @@ def verify(problem, eq, w, d, dx, T2, rel_tol: float, floor_cm: float) -> Verifi
         a["rel_diff_torque_cost"] <= rel_tol
     ok_b = lc.last.success and b["rel_diff_displacement"] <= rel_tol and \
         b["rel_diff_torque_cost"] <= rel_tol
-    if ok_a and ok_b:
+    c, ok_c = _halved(problem, eq, p, dx, T2, floor_cm, halving_tol)
+    if ok_a and ok_b and ok_c:
         msg = (f"re-simulation agrees: from the NLP state Δx {a['rel_diff_displacement']:.1e}, "
                f"⟨T²⟩ {a['rel_diff_torque_cost']:.1e}; from the straight start "
                f"Δx {b['rel_diff_displacement']:.1e}, ⟨T²⟩ {b['rel_diff_torque_cost']:.1e} "
-               f"(relative, tolerance {rel_tol:g})")
-        return Verification(a, b, True, msg)
+               f"(relative, tolerance {rel_tol:g})" + (
+                   f"; at half the step Δx {c['rel_diff_displacement']:.1e}, ⟨T²⟩ "
+                   f"{c['rel_diff_torque_cost']:.1e} (tolerance {halving_tol:g})" if c else ""))
+        return Verification(a, b, True, msg, c)
     parts = []
     if not ok_a:
         parts.append("from the NLP state: " + (
@@ -58,4 +68,23 @@ def verify(problem, eq, w, d, dx, T2, rel_tol: float, floor_cm: float) -> Verifi
             f"Δx {b['cycle_displacement_cm']:.4f} cm vs NLP {dx:.4f} cm "
             f"({b['rel_diff_displacement']:.2%}), ⟨T²⟩ {b['rel_diff_torque_cost']:.2%}; "
             f"{lc.message}" if lc.last.success else lc.message))
-    return Verification(a, b, False, "NOT verified — " + "; ".join(parts))
+    if not ok_c:
+        parts.append(f"at half the time step ({c['steps_per_cycle']} steps/cycle): " + (
+            f"Δx {c['cycle_displacement_cm']:.4f} cm vs {dx:.4f} cm on the NLP's grid "
+            f"({c['rel_diff_displacement']:.2%}), ⟨T²⟩ {c['torque_cost_N2cm2']:.6g} vs "
+            f"{T2:.6g} N²·cm² ({c['rel_diff_torque_cost']:.2%}), tolerance {halving_tol:.0%}: "
+            f"the time step is too coarse" if c.get("success") else c["message"]))
+    return Verification(a, b, False, "NOT verified — " + "; ".join(parts), c)
+
+
+def _halved(problem, eq, p, dx, T2, floor_cm, tol):
+    """(c): the straight-start limit cycle at 2N steps per cycle against the NLP's figures."""
+    if tol is None:
+        return None, True
+    lc = limit_cycle(problem, steps_per_cycle=2 * eq.N, p=p, max_cycles=300, tol=1e-7)
+    c = {"success": lc.last.success, "converged": lc.converged, "steps_per_cycle": 2 * eq.N,
+         "message": lc.message, **_agreement(lc.last.success, lc.cycle_displacement_cm,
+                                             lc.torque_cost_N2cm2, dx, T2, floor_cm)}
+    ok = lc.last.success and c["rel_diff_displacement"] <= tol and \
+        c["rel_diff_torque_cost"] <= tol
+    return c, ok
