@@ -109,6 +109,8 @@ def cmd_simulate(args) -> int:
     out = _out_dir(args, problem, "simulate")
     res.save(out, plot=not args.no_plot)
     summary = res.summary()
+    if res.halving and res.halving.get("warning"):
+        print(f"codesign: warning: {res.halving['warning']}", file=sys.stderr)
     if args.json:
         print(results.to_json(summary), end="")
     else:
@@ -220,7 +222,9 @@ def cmd_solve(args) -> int:
     if args.json:
         print(results.to_json(summary), end="")
     else:
-        print(f"{problem.name}: {sol.status}; {'verified' if sol.verified else 'NOT verified'}")
+        state = ("optimal and verified" if sol.success else "NOT an optimum" if sol.status not in
+                 ("Solve_Succeeded",) else "converged, NOT verified")
+        print(f"{problem.name}: {sol.status}; {state}")
         print(f"  {sol.message}")
         for k, v in sol.design.items():
             print(f"  {k:>14} = {v:10.4f}")

@@ -222,6 +222,9 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     return result
 
 
+HALVING_TOL = 0.02   # a larger change of the figures under step halving is warned about
+
+
 def _rel(a: float, b: float) -> float:
     return abs(a - b) / max(abs(b), 1e-300)
 
@@ -239,7 +242,13 @@ def _with_halving(coarse: SimulationResult, fine: SimulationResult) -> Simulatio
             "rel_change_net_displacement": _rel(coarse.net_displacement_cm,
                                                 fine.net_displacement_cm),
             "rel_change_torque_cost": _rel(coarse.torque_cost_N2cm2, fine.torque_cost_N2cm2),
+            "tolerance": HALVING_TOL,
         }
+        worst = max(info["rel_change_net_displacement"], info["rel_change_torque_cost"])
+        if worst > HALVING_TOL:
+            info["warning"] = (f"halving the step changes the figures by {worst:.1%} (more than "
+                               f"{HALVING_TOL:.0%}): {coarse.steps_per_cycle} steps per cycle "
+                               f"is too coarse for these figures")
     return dataclasses.replace(coarse, halving=info)
 
 

@@ -99,3 +99,18 @@ def test_summaries_record_provenance(tmp_path, capsys):
     prov = json.loads(capsys.readouterr().out)["provenance"]
     assert {"codesign", "casadi", "numpy", "git_commit", "command", "utc_time"} <= set(prov)
     assert prov["utc_time"].endswith("+00:00")
+
+
+def test_halving_change_above_tolerance_is_a_warning(tmp_path, capsys):
+    rc = main(["simulate", REF, "--set", "simulation.steps_per_cycle=4", "--set",
+               "simulation.cycles=2", "--halving", "--no-plot", "--json", "--out",
+               str(tmp_path / "h")])
+    captured = capsys.readouterr()
+    s = json.loads(captured.out)
+    if s["success"] and s["step_halving"]["success"]:
+        assert "warning" in s["step_halving"] and "too coarse" in captured.err
+    assert rc in (0, 3)
+    rc = main(["simulate", REF, "--set", "simulation.cycles=2", "--halving", "--no-plot",
+               "--json", "--out", str(tmp_path / "ok")])
+    s = json.loads(capsys.readouterr().out)
+    assert rc == 0 and "warning" not in s["step_halving"]

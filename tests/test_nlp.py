@@ -194,3 +194,11 @@ def test_verified_covers_the_time_step(reference):
     assert coarse.verification.from_straight["rel_diff_displacement"] < 1e-6   # own grid: agrees
     fine = solve(reference, UNIFORM)
     assert fine.verified and fine.verification.at_half_step["rel_diff_displacement"] < 0.02
+
+
+def test_an_unreachable_constraint_is_said_in_numbers(reference):
+    """Δx ≥ 4 cm/cycle with one uniform k−: the best reachable is 3.956."""
+    sol = solve(reference, UNIFORM.replace(objective="min_torque_cost", min_displacement_cm=4.0))
+    assert not sol.success and sol.status != "Solve_Succeeded"
+    assert "The constraint Δx ≥ 4 cm/cycle was not met: the largest Δx reached by any start " \
+           "is 3.9555" in sol.message

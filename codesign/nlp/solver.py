@@ -211,10 +211,28 @@ def _polish(ctx: _Context, best: dict, say) -> dict:
     return dict(w=w, d=d, T=T, dx=dx, T2=T2, stats=st, lam_g=lam_g, lam_x=lam_x, ver=ver)
 
 
-def _message(status: str, ver) -> str:
+CONSTRAINT_TEXT = {"torque_budget_N2cm2": ("⟨T²⟩ ≤", "N²·cm²", 1, "the least ⟨T²⟩ reached"),
+                   "min_displacement_cm": ("Δx ≥", "cm/cycle", 0, "the largest Δx reached")}
+
+
+def _unmet(ctx: _Context, results: list) -> str:
+    """The constraint in numbers, when no start met it: what was asked and the closest reached."""
+    opt = ctx.objective.bound_option
+    if opt is None:
+        return ""
+    rel, unit, i, what = CONSTRAINT_TEXT[opt]
+    F = [r["F"] for r in results + [r["seed"] for r in results] if np.all(np.isfinite(r["F"]))]
+    if not F:
+        return ""
+    best = min(f[1] for f in F) if i == 1 else max(f[0] for f in F)
+    return (f"The constraint {rel} {ctx.options.bound_value:g} {unit} was not met: "
+            f"{what} by any start is {best:.6g} {unit}. ")
+
+
+def _message(status: str, ver, unmet: str = "") -> str:
     if status not in SUCCESS:
-        return (f"IPOPT did not converge on the joint NLP ({status}): not an optimum. "
-                f"Re-simulation: {ver.message}")
+        return (f"IPOPT did not converge on the joint NLP ({status}): not an optimum. {unmet}"
+                f"Re-simulation of the design it stopped at: {ver.message}")
     if not ver.verified:
         return f"IPOPT converged but the design is {ver.message}"
     return f"optimal and verified: {ver.message}"
@@ -270,7 +288,9 @@ def _solution(ctx: _Context, out: dict, best: dict, seen: dict, results: list,
                "status": r["status"], "iterations": r["iters"],
                "simulator_fallbacks": r["fallbacks"], "fallback_cycles": r["fallback_cycles"],
                "won": r is best} for r in results]
-    message = _message(status, out["ver"])
+    viol = ctx.objective.value([out["dx"], out["T2"]], ctx.scales, ctx.bound)[1]
+    unmet = _unmet(ctx, results) if viol > VIOL_TOL or "Infeasible" in status else ""
+    message = _message(status, out["ver"], unmet)
     worse = _seen_check(ctx, out, seen)
     if worse is not None:
         status, message = worse[0], worse[1] + f". {message}"
