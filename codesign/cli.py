@@ -1,7 +1,7 @@
 """Command line: parse → load problem → library call → write results/. Thin by design.
 
 Exit codes: 0 success; 2 bad input (nothing written); 3 the computation ran but did not succeed
-(its summary, marked ``success: false``, is written).
+(its summary, marked ``success: false``, is written); 130 interrupted (Ctrl-C; nothing written).
 """
 from __future__ import annotations
 
@@ -517,9 +517,16 @@ COMMANDS = {"study": cmd_study, "simulate": cmd_simulate, "sweep": cmd_sweep, "s
 
 
 def main(argv=None) -> int:
+    from . import interrupt
     args = build_parser().parse_args(argv)
+    if argv is None:                          # the console command: Ctrl-C stops IPOPT too
+        interrupt.install()
     try:
         return COMMANDS[args.command](args)
+    except KeyboardInterrupt:
+        print(f"codesign: interrupted: {args.command} stopped; nothing was written",
+              file=sys.stderr)
+        return 130
     except ProblemError as exc:
         print(f"codesign: error: {exc}", file=sys.stderr)
         return 2

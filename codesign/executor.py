@@ -5,7 +5,9 @@ a Dask client adapter). Sweeps, multistart starts and the evolutionary baselines
 run them.
 
 Default (``executor=None``): local worker processes, one per core (:func:`local_executor`); a
-worker builds the model functions once per structure and keeps them (``codesign.cache``).
+worker builds the model functions once per structure and keeps them (``codesign.cache``). The
+workers end with their parent: on an exception or Ctrl-C in the parent they are terminated, and
+on Linux the kernel ends them if the parent is killed (PR_SET_PDEATHSIG).
 """
 from __future__ import annotations
 
@@ -38,6 +40,19 @@ def cpu_count() -> int:
         return os.cpu_count() or 1
 
 
+def _die_with_parent() -> None:
+    """Worker initializer: on Linux, ask the kernel to end this worker when its parent dies
+    (a killed run must not leave its workers running); elsewhere nothing."""
+    import signal
+    try:
+        import ctypes
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM)         # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the parent's to handle
+
+
 @contextlib.contextmanager
 def local_executor(executor=None, workers: int | None = None, tasks: int | None = None):
     """Yield ``executor`` if given (the caller owns it); otherwise a process pool of ``workers``
@@ -54,8 +69,13 @@ def local_executor(executor=None, workers: int | None = None, tasks: int | None 
     if n == 1:
         yield SerialExecutor()
         return
-    pool = ProcessPoolExecutor(max_workers=n)
+    pool = ProcessPoolExecutor(max_workers=n, initializer=_die_with_parent)
     try:
         yield pool
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    except BaseException:                     # Ctrl-C or an error: stop the workers now
+        procs = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)   # no more tasks are sent ...
+        for proc in procs:                                # ... and the running ones end
+            proc.terminate()
+        raise
+    pool.shutdown(wait=True)

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import interrupt
 from .cache import DEFAULT
 from .model import build_model, params_from_problem, stroke_angle, stroke_grid, structure_key
 from .problem import Problem
@@ -132,6 +133,7 @@ def _march(stp: Stepper, sim, t, phi, h, p, y0, stroke) -> dict:
     B = stp.block
     failed, r_fast = None, math.nan
     while k < K:
+        interrupt.check()
         i0 = np.minimum(np.arange(k, k + B), K - 1)   # past the end: repeat the last step (ignored)
         ys, vs, res, tq = stp.fast_block(Y[k], v_last, rate_last,
                                          np.vstack([phi[i0], phi[i0 + 1]]), h, p)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from .. import interrupt
 from ..simulate import limit_cycle
 from .cycle import CycleEquations
 
@@ -74,6 +75,7 @@ class FeasiblePath:
         return w, lu
 
     def eval(self, d):
+        interrupt.check()
         key = np.asarray(d, float).tobytes()
         if key not in self.cache:
             try:
@@ -245,8 +247,12 @@ def run(eq: CycleEquations, red: FeasiblePath, objective, d0, scales, bound, ipo
         kw.update(lbg=-np.inf, ubg=0.0)
     try:
         sol = S(**kw)
+    except RuntimeError:                      # CasADi wraps a Ctrl-C in a callback like this
+        interrupt.check()
+        raise
     finally:
         slot.red = None
+    interrupt.check()                         # ... or swallows it and IPOPT returns
     d = np.clip(sol["x"].full().ravel(), 0.0, 1.0)
     lam_g = sol["lam_g"].full().ravel() if objective.constrained else np.zeros(0)
     return d, S.stats(), lam_g

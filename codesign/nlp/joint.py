@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .. import interrupt
 from ..model.assembly import structure_key
 from .cycle import CycleEquations
 
@@ -156,8 +157,12 @@ def solve_joint(nlp: JointNLP, eq: CycleEquations, w, d, scales, bound, lam_g0, 
         T = eq.residual(w, d)[1]
         x0[b["S"]] = np.cumsum(T ** 2) / eq.N
     par = np.r_[eq.space.p_fixed, scales, bound if bound is not None else 0.0]
-    sol = nlp.solver(x0=x0, p=par, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg,
-                     lam_g0=lam_g0, lam_x0=lam_x0)
+    try:
+        sol = nlp.solver(x0=x0, p=par, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg,
+                         lam_g0=lam_g0, lam_x0=lam_x0)
+    except RuntimeError:                      # a Ctrl-C inside IPOPT, wrapped by CasADi
+        interrupt.check()
+        raise
     x = sol["x"].full().ravel()
     return (x[:eq.layout.size], np.clip(x[b["d"]], 0, 1), nlp.solver.stats(),
             sol["lam_g"].full().ravel(), sol["lam_x"].full().ravel())

@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 
+from .. import interrupt
 from ..cache import DEFAULT
 from ..executor import SerialExecutor, local_executor
 from ..results import provenance
@@ -203,6 +204,7 @@ def _polish(ctx: _Context, best: dict, say) -> dict:
     say("simultaneous IPOPT on the joint NLP (exact Hessian)")
     w, d, st, lam_g, lam_x = joint.solve_joint(nlp, eq, best["w"], best["d"], ctx.scales,
                                                ctx.bound, lam_g0, lam_x0)
+    interrupt.check()
     _, T = eq.residual(w, d)
     dx, T2 = eq.figures(w, T)
     say(f"joint NLP: {st['return_status']} after {st['iter_count']} iterations; verifying")
