@@ -182,6 +182,9 @@ def _load(args, extra=(), require_free: bool = False):
     """(Problem, SolveOptions) from the problem file, ``--set`` (``codesign.*`` items go to the
     options), ``extra`` option overrides and ``--free`` fields."""
     from .nlp import load_options
+    from .results import _check_target
+    if getattr(args, "out", None):            # refuse a bad --out before computing anything
+        _check_target(Path(args.out))
     physical, solver = split_overrides(args.overrides)
     problem = load_problem(args.problem, physical)
     solver = solver + list(extra)
@@ -465,7 +468,7 @@ def _assemble_report(base: Path, quick: bool) -> Path:
         pngs = sorted(p.name for p in (base / name).glob("*.png"))
         parts.append(f.read_text() + "\n" + "\n".join(f"![{name}]({name}/{p})" for p in pngs)
                      + "\n")
-    results.write_bundle(base, {"REPORT.md": "\n".join(parts)})
+    results.write_files(base, {"REPORT.md": "\n".join(parts)})
     return base / "REPORT.md"
 
 

@@ -1,9 +1,10 @@
 """Persisting results: JSON + CSV + PNG beside a copy of the problem, written atomically, and
 read back by :func:`load_result`.
 
-Everything a result writes is first rendered in memory; :func:`write_bundle` then writes each
-file to a temporary name in the target folder and renames it into place, so a reader never sees a
-half-written file and a run that fails before writing leaves nothing behind. No pickle.
+Everything a result writes is first rendered in memory; :func:`write_bundle` then writes the
+whole folder beside its target and swaps it into place in one step, so a reader never sees a
+half-written or mixed folder and a run that fails before writing leaves nothing behind. No
+pickle.
 
 Bundles (one folder each; ``problem.yaml`` holds the problem and, for solves and fronts, the
 solver settings as its ``codesign:`` section, so the folder reproduces the run):
@@ -108,10 +109,80 @@ def figure_png(fig) -> bytes:
     return buf.getvalue()
 
 
+MARKER = ".codesign-bundle"   # marks a folder as one run's result, which a new run may replace
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths atomically (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        f = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    AT_FDCWD, RENAME_EXCHANGE = -100, 2
+    return f(AT_FDCWD, os.fsencode(a), AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE) == 0
+
+
+def _check_target(out: Path) -> None:
+    from .validate import ProblemError
+    if out.exists() and not out.is_dir():
+        raise ProblemError(f"--out {out}: exists and is not a folder; choose a folder path")
+    if out.is_dir() and any(out.iterdir()) and not (out / MARKER).exists() and not (
+            out / "problem.yaml").exists():       # problem.yaml: a bundle of the first version
+        raise ProblemError(f"--out {out}: holds files that are not a codesign result; choose an "
+                           f"empty or new folder (a result folder is replaced whole)")
+
+
 def write_bundle(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Path]:
-    """Write ``{name: content}`` into ``out_dir``, each file atomically. Returns the paths."""
+    """Write ``{name: content}`` as the whole of folder ``out_dir``: every file goes into a
+    temporary sibling folder, which is then swapped into place in one step (an atomic exchange
+    on Linux, two renames elsewhere) — a reader, an interrupted run or a concurrent one sees
+    either the old bundle or the new, never a mix, and no file of the old run survives beside the
+    new. Concurrent writers to one folder are serialised by a lock. Files get the user's umask
+    permissions. A folder with other files than a result's is refused (ProblemError)."""
+    import fcntl
+    import shutil
+    out = Path(out_dir)
+    _check_target(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    mask = _umask()
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new.", dir=out.parent))
+    try:
+        for name, content in {**files, MARKER: "one codesign run's result\n"}.items():
+            data = content.encode() if isinstance(content, str) else content
+            (tmp / name).write_bytes(data)
+            os.chmod(tmp / name, 0o666 & ~mask)
+        os.chmod(tmp, 0o777 & ~mask)
+        with open(out.parent / f".{out.name}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            _check_target(out)
+            if not out.exists():
+                os.rename(tmp, out)
+            elif _exchange(tmp, out):
+                shutil.rmtree(tmp)          # tmp now holds the old bundle
+            else:
+                old = out.with_name(f".{out.name}.old.{os.getpid()}")
+                os.rename(out, old)
+                os.rename(tmp, out)
+                shutil.rmtree(old)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return [out / name for name in files]
+
+
+def write_files(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Path]:
+    """Add or replace single files in a folder (each atomically; the rest of it untouched)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    mask = _umask()
     written = []
     for name, content in files.items():
         data = content.encode() if isinstance(content, str) else content
@@ -119,6 +190,7 @@ def write_bundle(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Pat
         try:
             with os.fdopen(fd, "wb") as fh:
                 fh.write(data)
+            os.chmod(tmp, 0o666 & ~mask)
             os.replace(tmp, out / name)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

@@ -2,6 +2,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -22,8 +23,9 @@ def test_simulate_json_and_files(tmp_path, capsys):
         assert key in s
     assert s["success"] is True and s["unrecovered_steps"] == 0
     assert len(s["cycle_displacement_cm"]) == 10 and s["net_displacement_cm"] > 0
-    assert sorted(p.name for p in out.iterdir()) == ["problem.yaml", "simulate.png",
-                                                      "summary.json", "trajectory.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [".codesign-bundle", "problem.yaml",
+                                                      "simulate.png", "summary.json",
+                                                      "trajectory.csv"]
     lines = (out / "trajectory.csv").read_text().splitlines()
     assert lines[0].startswith("t_s,x_cm,phi1_rad,q2_rad") and len(lines) == 4002
 
@@ -114,3 +116,55 @@ def test_halving_change_above_tolerance_is_a_warning(tmp_path, capsys):
                "--json", "--out", str(tmp_path / "ok")])
     s = json.loads(capsys.readouterr().out)
     assert rc == 0 and "warning" not in s["step_halving"]
+
+
+def test_a_bundle_is_replaced_whole_and_an_interrupted_write_leaves_the_old(tmp_path, capsys,
+                                                                             monkeypatch):
+    from codesign import results
+    out = tmp_path / "b"
+    assert main(["simulate", REF, "--set", "simulation.cycles=1", "--out", str(out)]) == 0
+    assert (out / "simulate.png").exists()
+    old = {p.name: p.read_bytes() for p in out.iterdir()}
+    # the next run to the same folder writes no figure: the old figure must not survive
+    assert main(["simulate", REF, "--set", "simulation.cycles=2", "--no-plot", "--out",
+                 str(out)]) == 0
+    assert not (out / "simulate.png").exists()
+    assert (out / "summary.json").read_bytes() != old["summary.json"]
+    kept = {p.name: p.read_bytes() for p in out.iterdir()}
+    calls = {"n": 0}
+    real = Path.write_bytes
+
+    def dies_midway(self, data):              # a kill after the first file of the new bundle
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(self, data)
+    monkeypatch.setattr(Path, "write_bytes", dies_midway)
+    with pytest.raises(KeyboardInterrupt):
+        results.write_bundle(out, {"a.txt": "1", "b.txt": "2"})
+    monkeypatch.undo()
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == kept      # old bundle intact
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".b.new")] == []
+    mode = (out / "summary.json").stat().st_mode & 0o777
+    assert mode == 0o666 & ~_umask()                                    # the user's umask
+
+
+def _umask():
+    import os
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
+def test_out_on_a_foreign_folder_or_a_file_is_refused(tmp_path, capsys):
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("keep me")
+    rc = main(["simulate", REF, "--set", "simulation.cycles=1", "--out", str(foreign)])
+    assert rc == 2 and "not a codesign result" in capsys.readouterr().err
+    assert [p.name for p in foreign.iterdir()] == ["notes.txt"]
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    rc = main(["simulate", REF, "--set", "simulation.cycles=1", "--out", str(a_file)])
+    assert rc == 2 and "is not a folder" in capsys.readouterr().err
+    assert a_file.read_text() == "x"
