@@ -34,6 +34,7 @@ is optimised is a separate, frozen :class:`codesign.nlp.SolveOptions`.
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -196,8 +197,11 @@ class Problem:
     simulation: Simulation
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name.strip():
-            raise ProblemError(f"name: must be a non-empty string, got {fmt(self.name)}")
+        if not isinstance(self.name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*",
+                                                              self.name):
+            raise ProblemError(f"name: must be letters, digits, '_', '-' or '.', starting with a "
+                               f"letter or digit (it names the output folder), got "
+                               f"{fmt(self.name)}")
         m = self.mechanism.passive_joints
         d = self.design
         for fname in ("k_plus", "k_minus", "theta_low_deg", "damping"):

@@ -143,3 +143,11 @@ def test_a_key_given_twice_is_an_error(tmp_path):
     text = (PROBLEMS / "reference.yaml").read_text().replace("  k_minus: 100", "  k_minus: 100\n  k_minus: 50")
     with pytest.raises(ProblemError, match=r"malformed YAML .*duplicate key 'k_minus'"):
         load_problem(_write(tmp_path, text))
+
+
+@pytest.mark.parametrize("name", ["../../x", "/tmp/x", "a/b", ".hidden", "", " "])
+def test_a_problem_name_cannot_write_outside_the_results_folder(tmp_path, name):
+    raw = _raw()
+    raw["name"] = name
+    with pytest.raises(ProblemError, match=r"name: must be letters, digits"):
+        load_problem(_write(tmp_path, raw))
