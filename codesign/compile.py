@@ -1,17 +1,16 @@
 """Compile CasADi functions to native code, with an on-disk cache.
 
 CasADi's SX virtual machine evaluates our step functions correctly but ~10× slower than the C
-that CasADi generates for them. :func:`compiled` generates C for a function, compiles it with the
+that CasADi generates for them. :func:`native` generates C for a function, compiles it with the
 system C compiler (``$CC``, default ``gcc``) into a shared library cached under
-``$CODESIGN_CACHE`` (default ``~/.cache/codesign``) by the SHA-256 of the source, and loads it
-with ``casadi.external``. The compiled function computes the same numbers as the interpreted one
-(same expression graph; tested).
+``$CODESIGN_CACHE`` (default ``~/.cache/codesign``) by the SHA-256 of the source and flags, and
+calls the compiled C entry point directly through ``ctypes`` with numpy buffers. The compiled
+function computes the same numbers as the interpreted one (same expression graph; tested).
 
-If no compiler is available, or ``CODESIGN_JIT=0``, the interpreted function is returned and a
-single warning says so: results are the same, only slower.
+If no compiler is available, or ``CODESIGN_JIT=0``, the interpreter runs behind the same
+interface and a single warning says so: results are the same, only slower.
 
-:func:`native` goes one step further for the hot functions of the cycle NLP: it calls the
-compiled C entry point directly through ``ctypes`` with numpy buffers. Converting CasADi DM
+Why ctypes: Converting CasADi DM
 results to numpy goes element by element (``DM.full``; a profile of the 8-variable solve: 3.7 of
 11.9 s), and each input is copied into a DM; here inputs are read and outputs written in place,
 column-major, with no conversion. Every input and output must be dense.
@@ -40,12 +39,6 @@ def cache_dir() -> Path:
 
 def jit_enabled() -> bool:
     return os.environ.get("CODESIGN_JIT", "1") not in ("0", "false", "no")
-
-
-def compiled(fun: ca.Function) -> ca.Function:
-    """Native-code version of ``fun`` (or ``fun`` itself when compilation is unavailable)."""
-    lib = _library(fun)
-    return fun if lib is None else ca.external(fun.name(), str(lib))
 
 
 def native(fun: ca.Function):

@@ -28,10 +28,6 @@ def install() -> None:
         pass
 
 
-def requested() -> bool:
-    return _FLAG["set"]
-
-
 def check() -> None:
     """Raise KeyboardInterrupt if Ctrl-C was pressed since :func:`install`."""
     if _FLAG["set"]:

@@ -106,8 +106,7 @@ class _CycleFunctions:
         # same at every step, with dp/dd (npar, nd); and the stroke (φ1_k, rate_k), per step,
         # with du_k/dd (2, nd), an input of each step. Both maps are affine in d.
         nd = space.size
-        self.dp_dd = space.S * (space.to_p_units * (space.hi - space.lo))[None, :]   # (npar, nd)
-        dp_dd = ca.DM(self.dp_dd)
+        dp_dd = ca.DM(space.dp_dd)                                      # (npar, nd)
         du = ca.SX.sym("du", 2, nd)
 
         def d_of(expr):                       # ∂expr/∂d through p and the stroke

@@ -121,6 +121,11 @@ class DesignSpace:
             return ca.DM(self.p_fixed) + ca.mtimes(ca.DM(self.S), ca.DM(self.to_p_units) * val)
         return self.p_fixed + self.S @ (self.to_p_units * self.value(d))
 
+    @property
+    def dp_dd(self) -> np.ndarray:
+        """∂p/∂d (npar, nd): p is affine in the scaled design."""
+        return self.S * (self.to_p_units * (self.hi - self.lo))[None, :]
+
     def stroke_columns(self, t) -> np.ndarray:
         """dφ1(t_k)/dd (len(t), nd): how each variable moves the stroke on the grid t [s]. No
         registered field moves it yet (all set p): zeros."""
@@ -129,9 +134,8 @@ class DesignSpace:
     def inputs(self, d, t, phi0) -> ModelInputs:
         """The model inputs of scaled design d on the grid t with the problem's stroke phi0."""
         B = self.stroke_columns(t)
-        dp_dd = self.S * (self.to_p_units * (self.hi - self.lo))[None, :]
         return ModelInputs(self.p_of(d), np.asarray(phi0, float) + B @ np.asarray(d, float),
-                           dp_dd, B)
+                           self.dp_dd, B)
 
     def start(self, problem) -> np.ndarray:
         """Scaled d of the problem's own design, clipped into the bounds."""
