@@ -20,7 +20,8 @@ def _add_problem_args(p: argparse.ArgumentParser):
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="dotted.key=VALUE", help="override a field (YAML-parsed value)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", default=None, help="output folder (default results/<name>/<command>)")
+    p.add_argument("--out", default=None, help="output folder (default results/<name>/<command>/<run id>, "
+                        "with results/<name>/<command>/latest pointing at the newest)")
     p.add_argument("--no-plot", action="store_true", help="write no figure (faster for scripts)")
 
 
@@ -97,14 +98,34 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+# the arguments already inside the problem or the options, or that do not change a result
+_NOT_SETTINGS = {"command", "problem", "overrides", "free", "objective", "budget",
+                 "min_displacement", "multistart", "out", "json", "no_plot", "workers"}
+
+
 def _out_dir(args, problem, command: str) -> Path:
-    return Path(args.out) if args.out else Path("results") / problem.name / command
+    """``--out``, or ``results/<name>/<command>/<run id>/`` (a hash of the problem, the options
+    and the command's settings; :func:`codesign.results.run_id`) with ``latest`` beside it
+    pointing at the newest run once its bundle is written (:func:`main`)."""
+    from .results import run_id
+    if args.out:
+        return Path(args.out)
+    settings = {k: v for k, v in sorted(vars(args).items())
+                if k not in _NOT_SETTINGS and not k.startswith("_")}
+    if settings.get("warm_start"):
+        settings["warm_start"] = str(Path(settings["warm_start"]).resolve())
+    base = Path("results") / problem.name / command
+    name = run_id(command, problem, getattr(args, "_options", None), settings)
+    args._latest = (base, name)
+    return base / name
 
 
 def cmd_simulate(args) -> int:
     from . import results
     from .simulate import simulate
+    from .resources import check_simulation
     problem = _load(args)[0]
+    check_simulation(problem, written=True, halving=args.halving)
     res = simulate(problem, halving=args.halving)
     out = _out_dir(args, problem, "simulate")
     res.save(out, plot=not args.no_plot)
@@ -182,15 +203,18 @@ def _load(args, extra=(), require_free: bool = False):
     """(Problem, SolveOptions) from the problem file, ``--set`` (``codesign.*`` items go to the
     options), ``extra`` option overrides and ``--free`` fields."""
     from .nlp import load_options
-    from .results import _check_target
+    from .results import _check_target, check_writable
     if getattr(args, "out", None):            # refuse a bad --out before computing anything
         _check_target(Path(args.out))
     physical, solver = split_overrides(args.overrides)
     problem = load_problem(args.problem, physical)
+    if not getattr(args, "out", None):
+        check_writable(Path("results") / problem.name / args.command, "results folder")
     solver = solver + list(extra)
     if getattr(args, "free", None):
         solver.append("codesign.free=[" + ", ".join(args.free) + "]")
     options = load_options(args.problem, solver)
+    args._options = options
     if require_free and not options.free:
         raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus (or set "
                            "codesign.free in the problem file)")
@@ -241,6 +265,8 @@ def cmd_solve(args) -> int:
 def cmd_inspect(args) -> int:
     from . import inspect, results
     problem, options = _load(args)
+    if args.export:
+        results._check_target(Path(args.export), "--export")
     funcs = inspect.model_functions(problem)
     tables = [inspect.function_table(f) for f in funcs.values()]
     report = {"problem": problem.name, "functions": tables}
@@ -275,12 +301,19 @@ def cmd_inspect(args) -> int:
     return 0
 
 
+MAX_POINTS = 200
+
+
+def _check_points(n: int) -> None:
+    if not 2 <= n <= MAX_POINTS:
+        raise ProblemError(f"--points: must be an integer in [2, {MAX_POINTS}], got {n}")
+
+
 def cmd_pareto(args) -> int:
     from . import results
     from .pareto import pareto_front
     problem, options = _load(args, require_free=True)
-    if args.points < 2:
-        raise ProblemError(f"--points: must be an integer >= 2, got {args.points}")
+    _check_points(args.points)
     front = pareto_front(problem, options, args.points, warm=not args.cold,
                          progress=lambda m: print(f"[pareto] {m}", file=sys.stderr, flush=True))
     out = _out_dir(args, problem, "pareto")
@@ -306,6 +339,7 @@ def cmd_fronts(args) -> int:
     from .fronts import all_fronts, families_figure
     from .pareto import front_rows
     problem, options = _load(args)
+    _check_points(args.points)
     if args.quick:
         options = options.replace(multistart=0)
     thetas = np.linspace(0, -90, 7 if args.quick else 19)
@@ -525,7 +559,11 @@ def main(argv=None) -> int:
     if argv is None:                          # the console command: Ctrl-C stops IPOPT too
         interrupt.install()
     try:
-        return COMMANDS[args.command](args)
+        rc = COMMANDS[args.command](args)
+        if getattr(args, "_latest", None) and (Path(*args._latest)).is_dir():
+            from .results import point_latest
+            point_latest(*args._latest)
+        return rc
     except KeyboardInterrupt:
         print(f"codesign: interrupted: {args.command} stopped; nothing was written",
               file=sys.stderr)

@@ -72,22 +72,20 @@ def spy_figure(jac: ca.Sparsity, hess: ca.Sparsity, title: str = ""):
 
 
 def export(funcs: dict[str, ca.Function], out_dir: str | Path) -> list[Path]:
-    """Serialise each function to NAME.casadi and generate C code for all in model.c."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, f in funcs.items():
-        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", dir=out)
-        os.close(fd)
-        f.save(tmp)
-        os.replace(tmp, out / f"{name}.casadi")
-        written.append(out / f"{name}.casadi")
-    cg = ca.CodeGenerator("model.c", {"with_header": True})
-    for f in funcs.values():
-        cg.add(f)
-    with tempfile.TemporaryDirectory(dir=out) as tmp:
+    """Serialise each function to NAME.casadi and generate C code for all in model.c and
+    model.h, written as one whole folder (:func:`codesign.results.write_bundle`: an interrupted
+    export leaves the earlier one, a folder of other files is refused)."""
+    from .results import write_bundle
+    files = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, f in funcs.items():
+            f.save(os.path.join(tmp, f"{name}.casadi"))
+            files[f"{name}.casadi"] = Path(tmp, f"{name}.casadi").read_bytes()
+        cg = ca.CodeGenerator("model.c", {"with_header": True})
+        for f in funcs.values():
+            cg.add(f)
         cg.generate(tmp + os.sep)
         for fn in ("model.c", "model.h"):
-            os.replace(Path(tmp) / fn, out / fn)
-            written.append(out / fn)
-    return written
+            files[fn] = Path(tmp, fn).read_bytes()
+    write_bundle(out_dir, files)
+    return [Path(out_dir) / n for n in files]

@@ -309,7 +309,8 @@ def parse_override(text: str) -> tuple[str, Any]:
     try:
         parsed = load_yaml(value)
     except yaml.YAMLError as exc:
-        raise ProblemError(f"{key}: value {value!r} is not valid YAML ({exc})") from None
+        raise ProblemError(f"{key}: value {value!r} is not valid YAML "
+                           f"({yaml_error_line(exc)})") from None
     return key, parsed
 
 
@@ -321,17 +322,39 @@ def split_overrides(overrides) -> tuple[list[str], list[str]]:
     return [o for o in overrides if o not in solver], solver
 
 
+def yaml_error_line(exc) -> str:
+    """A YAML error in one line: where (line, column) and what."""
+    mark = getattr(exc, "problem_mark", None)
+    what = " ".join(str(x) for x in (getattr(exc, "context", None),
+                                     getattr(exc, "problem", None)) if x) or str(exc)
+    what = " ".join(what.split())
+    return f"line {mark.line + 1}, column {mark.column + 1}: {what}" if mark else what
+
+
+MAX_PROBLEM_BYTES = 1_000_000   # a problem file is a page of YAML, never a data file
+
+
 def read_problem_file(path: str | Path, overrides=()) -> dict:
     """The parsed mapping of a problem file with ``dotted.key=VALUE`` overrides applied."""
     path = Path(path)
     try:
-        text = path.read_text()
+        data = path.read_bytes()
     except OSError as exc:
         raise ProblemError(f"{path}: cannot read problem file ({exc.strerror})") from None
+    if len(data) > MAX_PROBLEM_BYTES:
+        raise ProblemError(f"{path}: a problem file must be at most {MAX_PROBLEM_BYTES} bytes, "
+                           f"got {len(data)}")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProblemError(f"{path}: must be a UTF-8 text file (byte {exc.start} is not UTF-8; "
+                           f"save it as UTF-8)") from None
+    if "\x00" in text:
+        raise ProblemError(f"{path}: must be a UTF-8 text file, got binary data (NUL bytes)")
     try:
         raw = load_yaml(text)
     except yaml.YAMLError as exc:
-        raise ProblemError(f"{path}: malformed YAML ({exc})") from None
+        raise ProblemError(f"{path}: malformed YAML ({yaml_error_line(exc)})") from None
     if raw is None:
         raise ProblemError(f"{path}: empty problem file")
     if not isinstance(raw, dict):

@@ -18,6 +18,7 @@ solver settings as its ``codesign:`` section, so the folder reproduces the run):
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import datetime
 import functools
@@ -130,14 +131,61 @@ def _exchange(a: Path, b: Path) -> bool:
     return f(AT_FDCWD, os.fsencode(a), AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE) == 0
 
 
-def _check_target(out: Path) -> None:
+def _check_target(out: Path, flag: str = "--out") -> None:
+    """Refuse, before anything is computed, a result folder that cannot be one: a file, a
+    path under a file, a place where no folder can be made (read-only, /proc, /sys), or a
+    folder of someone else's files. Nothing is left behind by the check."""
     from .validate import ProblemError
+    out = Path(out)
     if out.exists() and not out.is_dir():
-        raise ProblemError(f"--out {out}: exists and is not a folder; choose a folder path")
+        raise ProblemError(f"{flag} {out}: exists and is not a folder; choose a folder path")
+    check_writable(out, flag)
     if out.is_dir() and any(out.iterdir()) and not (out / MARKER).exists() and not (
             out / "problem.yaml").exists():       # problem.yaml: a bundle of the first version
-        raise ProblemError(f"--out {out}: holds files that are not a codesign result; choose an "
+        raise ProblemError(f"{flag} {out}: holds files that are not a codesign result; choose an "
                            f"empty or new folder (a result folder is replaced whole)")
+
+
+def check_writable(out: Path, flag: str = "--out") -> None:
+    """Refuse a folder path under which no folder can be made (nothing is left behind)."""
+    from .validate import ProblemError
+    out = Path(out)
+    base = out.parent
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    if not base.is_dir():
+        raise ProblemError(f"{flag} {out}: {base} is not a folder; choose a folder path")
+    try:                                          # can a sibling folder be made here?
+        os.rmdir(tempfile.mkdtemp(prefix=".codesign-probe.", dir=base))
+    except OSError as exc:
+        raise ProblemError(f"{flag} {out}: cannot write under {base} ({exc.strerror}); choose a "
+                           f"writable folder") from None
+
+
+def run_id(command: str, problem, options=None, settings: dict | None = None) -> str:
+    """A short name for one run's inputs: 8 hex digits of a hash of the command, the problem,
+    the solver options and the command's own settings (a rerun of the same inputs gets the same
+    folder; runs that differ in any input get their own)."""
+    import hashlib
+    blob = json.dumps({"command": command, "problem": problem.to_dict(),
+                       "options": options.to_dict() if options is not None else None,
+                       "settings": settings or {}}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:8]
+
+
+LATEST = "latest"
+
+
+def point_latest(base: str | Path, name: str) -> Path:
+    """Make ``base/latest`` point at ``base/name`` in one step (a relative symbolic link,
+    renamed over the old one)."""
+    base = Path(base)
+    tmp = base / f".{LATEST}.{os.getpid()}.tmp"
+    with contextlib.suppress(FileNotFoundError):
+        tmp.unlink()
+    os.symlink(name, tmp)
+    os.replace(tmp, base / LATEST)
+    return base / LATEST
 
 
 def write_bundle(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Path]:
@@ -153,15 +201,17 @@ def write_bundle(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Pat
     _check_target(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     mask = _umask()
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new.", dir=out.parent))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new.{os.getpid()}.", dir=out.parent))
     try:
         for name, content in {**files, MARKER: "one codesign run's result\n"}.items():
             data = content.encode() if isinstance(content, str) else content
             (tmp / name).write_bytes(data)
             os.chmod(tmp / name, 0o666 & ~mask)
         os.chmod(tmp, 0o777 & ~mask)
-        with open(out.parent / f".{out.name}.lock", "w") as lock:
+        lock = os.open(out.parent, os.O_RDONLY)     # the parent folder itself is the lock
+        try:
             fcntl.flock(lock, fcntl.LOCK_EX)
+            _remove_stale(out)
             _check_target(out)
             if not out.exists():
                 os.rename(tmp, out)
@@ -172,10 +222,35 @@ def write_bundle(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Pat
                 os.rename(out, old)
                 os.rename(tmp, out)
                 shutil.rmtree(old)
+        finally:
+            os.close(lock)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return [out / name for name in files]
+
+
+def _remove_stale(out: Path) -> None:
+    """Remove the temporary folders of earlier writes to ``out`` whose process is gone (killed
+    mid-write: they hold a half-written new bundle or the old one after its exchange)."""
+    import shutil
+    for p in out.parent.glob(f".{out.name}.new.*"):
+        try:
+            pid = int(p.name[len(out.name) + 6:].split(".", 1)[0])
+        except ValueError:
+            continue
+        if pid != os.getpid() and not _alive(pid):
+            shutil.rmtree(p, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def write_files(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Path]:
@@ -294,6 +369,8 @@ def load_result(path):
     d = Path(path)
     loaders = {"summary.json": _load_simulation, "solution.json": _load_solution,
                "pareto.json": _load_front}
+    if not any((d / n).is_file() for n in loaders) and (d / LATEST).is_dir():
+        d = d / LATEST                         # a command's folder: its latest run
     for name, loader in loaders.items():
         if (d / name).is_file():
             return loader(d, _read_json(d / name))

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import interrupt
+from . import interrupt, resources
 from .cache import DEFAULT
 from .model import build_model, params_from_problem, stroke_angle, stroke_grid, structure_key
 from .problem import Problem
@@ -181,6 +181,7 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     C = cycles or sim.cycles
     if N % 2 or N < 4:
         raise ValueError(f"steps_per_cycle: must be an even integer >= 4, got {N}")
+    resources.check_simulation(problem, steps_per_cycle=N, cycles=C, written=False)
     if N != sim.steps_per_cycle:
         problem = problem.replace(**{"simulation.steps_per_cycle": N})
     stp = stepper(problem, cache)

@@ -18,6 +18,7 @@ from .validate import load_yaml
 
 from .executor import local_executor
 from .problem import Problem, ProblemError
+from .resources import MAX_SWEEP_VALUES
 
 
 @dataclass(frozen=True)
@@ -49,9 +50,14 @@ def parse_values(spec: str) -> list:
             raise bad from None
         if not isinstance(vals, list) or not vals:
             raise bad
+        if len(vals) > MAX_SWEEP_VALUES:
+            raise ProblemError(f"--values: at most {MAX_SWEEP_VALUES} values, got {len(vals)}")
         return vals
     vals = []
-    for item in spec.split(","):
+    items = spec.split(",")
+    if len(items) > MAX_SWEEP_VALUES:
+        raise ProblemError(f"--values: at most {MAX_SWEEP_VALUES} values, got {len(items)}")
+    for item in items:
         try:
             parts = [float(s) for s in item.split(":")]
         except ValueError:
@@ -61,6 +67,9 @@ def parse_values(spec: str) -> list:
         elif len(parts) == 3 and parts[2] > 0 and parts[1] >= parts[0]:
             start, stop, step = parts
             n = int(np.floor((stop - start) / step + 1e-9)) + 1
+            if len(vals) + n > MAX_SWEEP_VALUES:
+                raise ProblemError(f"--values: at most {MAX_SWEEP_VALUES} values, got "
+                                   f"{len(vals) + n} from {item!r}")
             vals.extend(start + i * step for i in range(n))
         else:
             raise bad

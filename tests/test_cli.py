@@ -30,20 +30,6 @@ def test_simulate_json_and_files(tmp_path, capsys):
     assert lines[0].startswith("t_s,x_cm,phi1_rad,q2_rad") and len(lines) == 4002
 
 
-@pytest.mark.parametrize("override,match", [
-    ("design.k_minus=-5", "design.k_minus: must be a finite number >= 0 N·cm/rad, got -5"),
-    ("design.k_minus=[1,2]", "design.k_minus: must be a number or a list of 4 values"),
-    ("stroke.period_s=0", "stroke.period_s: must be a finite number > 0 s, got 0"),
-    ("design.typo=1", "design.typo: unknown key"),
-])
-def test_bad_input_exits_2_with_message_and_writes_nothing(tmp_path, capsys, override, match):
-    out = tmp_path / "never"
-    rc = main(["simulate", REF, "--set", override, "--out", str(out)])
-    err = capsys.readouterr().err
-    assert rc == 2 and match in err and "Traceback" not in err
-    assert not out.exists()
-
-
 def test_malformed_yaml_from_the_shell(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: [oops\n")
@@ -66,32 +52,7 @@ def test_sweep_writes_table_and_figure(tmp_path, capsys):
     assert len((out / "sweep.csv").read_text().splitlines()) == 4
 
 
-def test_sweep_bad_values_fail_before_running(tmp_path, capsys):
-    rc = main(["sweep", REF, "--param", "design.k_minus", "--values", "10,-1",
-               "--out", str(tmp_path / "x")])
-    assert rc == 2 and "design.k_minus" in capsys.readouterr().err
-    assert not (tmp_path / "x").exists()
-
-
-@pytest.mark.parametrize("argv,match", [
-    (["sweep", REF, "--param", "design.k_minus", "--values", "10", "--workers", "0"],
-     "--workers: must be an integer >= 1, got 0"),
-    (["baseline", REF, "--free", "design.k_minus", "--seed", "-1"],
-     "--seed: must be an integer >= 0, got -1"),
-    (["baseline", REF, "--free", "design.k_minus", "--population", "0"],
-     "--population: must be an integer >= 4, got 0"),
-    (["baseline", REF, "--free", "design.k_minus", "--workers", "-3"],
-     "--workers: must be an integer >= 1, got -3"),
-    (["solve", REF, "--objective", "fastest"], "codesign.objective: must be one of"),
-    (["solve", REF, "--set", "design.k_minus=1", "--set", "design.k_minus: 2"],
-     "must have the form dotted.key=VALUE"),
-])
-def test_more_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, argv, match):
-    out = tmp_path / "never"
-    rc = main(argv + ["--out", str(out)])
-    err = capsys.readouterr().err
-    assert rc == 2 and match in err and "Traceback" not in err
-    assert len(err.strip().splitlines()) == 1 and not out.exists()
+# every other bad input: tests/test_bad_input.py (one table)
 
 
 def test_summaries_record_provenance(tmp_path, capsys):

@@ -6,6 +6,8 @@ the objective and the budget here, never the :class:`codesign.problem.Problem`.
 """
 from __future__ import annotations
 
+import functools
+
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -78,6 +80,8 @@ class SolveOptions:
             raise ProblemError(f"codesign.ipopt: must be a mapping of IPOPT option names to "
                                f"values, got {fmt(self.ipopt)}")
         object.__setattr__(self, "ipopt", dict(self.ipopt))
+        if self.ipopt:
+            _check_ipopt(self.ipopt)
 
     def _check_objective(self):
         choice("codesign.objective", self.objective, tuple(objectives.OBJECTIVES))
@@ -176,3 +180,27 @@ def _bounds(given) -> dict:
             raise ProblemError(f"{path}: must have lo < hi, got {list(b)}")
         bounds[key] = (blo, bhi)
     return bounds
+
+
+@functools.lru_cache(maxsize=64)
+def _ipopt_error(items: tuple) -> str | None:
+    """IPOPT's own complaint about these options (None: accepted): a one-variable NLP is built
+    with them, so unknown names and wrong value types are found before any solve starts."""
+    import casadi as ca
+    x = ca.SX.sym("x")
+    try:
+        ca.nlpsol("check", "ipopt", {"x": x, "f": x * x},
+                  {"ipopt": {"print_level": 0, "sb": "yes", **dict(items)}, "print_time": False})
+    except RuntimeError as exc:
+        return str(exc).strip().splitlines()[-1].split(": ", 1)[-1]
+    return None
+
+
+def _check_ipopt(opts: dict) -> None:
+    try:
+        err = _ipopt_error(tuple(sorted(opts.items())))
+    except TypeError:                           # an unhashable value (a list, a mapping)
+        err = "values must be numbers or strings"
+    if err:
+        raise ProblemError(f"codesign.ipopt: {err}; accepted: IPOPT's options "
+                           f"(https://coin-or.github.io/Ipopt/OPTIONS.html), got {fmt(opts)}")

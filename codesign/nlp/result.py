@@ -20,6 +20,7 @@ space_names the design variables, e.g. k_minus[0] … (a warm start must match t
 from __future__ import annotations
 
 import io
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -55,13 +56,16 @@ class WarmStart:
     def load(path: str | Path) -> "WarmStart":
         """From a ``solution.npz`` or the folder that holds one."""
         path = Path(path)
+        if path.is_dir() and not (path / "solution.npz").exists() and (path / "latest").is_dir():
+            path = path / "latest"                # a command's folder: its newest run
         if path.is_dir():
             path = path / "solution.npz"
         try:
             with np.load(path, allow_pickle=False) as z:
                 a = {k: z[k] for k in ("w", "d", "lam_g", "lam_x", "F0", "N", "space_names")}
-        except (OSError, KeyError, ValueError) as exc:
-            raise ProblemError(f"--warm-start {path}: not a readable codesign solution ({exc})") \
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise ProblemError(f"--warm-start {path}: not a readable codesign solution "
+                               f"({type(exc).__name__}: {exc})") \
                 from None
         return WarmStart(tuple(str(s) for s in a["space_names"]), int(a["N"]), a["w"], a["d"],
                          a["lam_g"], a["lam_x"], tuple(map(float, a["F0"])))
@@ -71,6 +75,10 @@ class WarmStart:
             raise ProblemError(f"warm start: the solution has free variables "
                                f"{list(self.space_names)} on {self.steps_per_cycle} steps/cycle; "
                                f"this solve has {list(names)} on {N}")
+        if not all(np.all(np.isfinite(np.asarray(a, float))) for a in
+                   (self.w, self.d, self.lam_g, self.lam_x, self.F0)):
+            raise ProblemError("warm start: the solution holds non-finite values (NaN or inf); "
+                               "accepted: a solution.npz written by a solve")
         if self.w.size != n_w or self.d.size != len(names):
             raise ProblemError(f"warm start: the solution's cycle has {self.w.size} values and "
                                f"{self.d.size} design values; this solve needs {n_w} and "
