@@ -25,6 +25,25 @@ def _add_problem_args(p: argparse.ArgumentParser):
     p.add_argument("--no-plot", action="store_true", help="write no figure (faster for scripts)")
 
 
+def _add_scheduler(p: argparse.ArgumentParser):
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="where independent tasks run: tcp://HOST:PORT (a running Dask "
+                        "scheduler), local:N (a Dask LocalCluster of N workers) or serial; "
+                        "default: $CODESIGN_SCHEDULER, else local processes on all cores")
+
+
+def _executor(args, workers=None, tasks=None):
+    """The executor ``--scheduler`` names, as a context manager yielding it (None: the
+    library's default, local processes)."""
+    import contextlib
+
+    from .executor import executor_from, executor_spec
+    spec = executor_spec(getattr(args, "scheduler", None))
+    if spec is None and workers is None:
+        return contextlib.nullcontext(None)
+    return executor_from(spec, workers, tasks)
+
+
 def _objective_names():
     from .nlp.objectives import OBJECTIVES
     return list(OBJECTIVES)
@@ -42,6 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--param", required=True, help="dotted field to sweep, e.g. design.k_minus")
     w.add_argument("--values", required=True, help="start:stop:step, a comma list or [a, b]")
     w.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    _add_scheduler(w)
     o = sub.add_parser("solve", help="co-design: IPOPT over the periodic cycle and the design")
     _add_problem_args(o)
     o.add_argument("--free", action="append", default=[], metavar="dotted.key",
@@ -58,6 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with min_torque_cost: displacement per cycle >= this [cm]")
     o.add_argument("--multistart", type=int, default=None,
                    help="extra seeded starting designs (Latin hypercube)")
+    _add_scheduler(o)
     i = sub.add_parser("inspect", help="list the model's CasADi functions, the NLP's sparsity")
     _add_problem_args(i)
     i.add_argument("--free", action="append", default=[], metavar="dotted.key")
@@ -68,11 +89,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--free", action="append", default=[], metavar="dotted.key")
     r.add_argument("--points", type=int, default=10)
     r.add_argument("--cold", action="store_true", help="solve every point cold (no warm starts)")
+    _add_scheduler(r)
     f = sub.add_parser("fronts", help="the paper's design families on one normalised figure")
     _add_problem_args(f)
     f.add_argument("--points", type=int, default=10)
     f.add_argument("--quick", action="store_true",
                    help="4 points per front, 7 hard-stop angles, single-start solves")
+    _add_scheduler(f)
     b = sub.add_parser("baseline", help="evolutionary baselines: the paper's single-objective "
                                         "search (DE) or NSGA-II's front (pymoo)")
     _add_problem_args(b)
@@ -86,6 +109,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="default: the paper's min(max(10·nvars, 40), 100)")
     b.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     b.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    _add_scheduler(b)
+    a = sub.add_parser("atlas", help="co-design at every point of a grid of environments "
+                                     "(resumable; Dask-ready)")
+    _add_problem_args(a)
+    a.add_argument("--grid", action="append", default=[], metavar="dotted.field=lo:hi:count",
+                   help="a grid axis (repeatable): count values from lo to hi, or a,b,c; "
+                        "e.g. --grid body.drag_N=0:22:12 --grid medium.depth_scale=0.25:2:8")
+    a.add_argument("--free", action="append", default=[], metavar="dotted.key",
+                   help="design fields chosen at every point (as for solve)")
+    a.add_argument("--multistart", type=int, default=None,
+                   help="further starts of the seed point's global search (the others are "
+                        "warm-started from a solved neighbour)")
+    a.add_argument("--no-fixed", action="store_true",
+                   help="do not compare with the paper's optimal and suboptimal designs")
+    _add_scheduler(a)
     st = sub.add_parser("study", help="one of the paper's studies: CSV + PNG + summary.md")
     st.add_argument("name", help="stiffness-sweep, joint-wise, torque-cost, body-drag, "
                                  "drag-depth, media, fabrication")
@@ -100,7 +138,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 # the arguments already inside the problem or the options, or that do not change a result
 _NOT_SETTINGS = {"command", "problem", "overrides", "free", "objective", "budget",
-                 "min_displacement", "multistart", "out", "json", "no_plot", "workers"}
+                 "min_displacement", "multistart", "out", "json", "no_plot", "workers",
+                 "scheduler", "grid"}
 
 
 def _out_dir(args, problem, command: str) -> Path:
@@ -158,7 +197,8 @@ def cmd_sweep(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise ProblemError(f"--workers: must be an integer >= 1, got {args.workers}")
     values = parse_values(args.values)
-    res = sweep(problem, args.param, values, workers=args.workers)
+    with _executor(args) as ex:
+        res = sweep(problem, args.param, values, workers=args.workers, executor=ex)
     cols = ["value", "success", "net_displacement_cm", "third_cycle_displacement_cm",
             "torque_cost_N2cm2", "recovered_steps", "unrecovered_steps", "message"]
     csv_rows = []
@@ -242,7 +282,8 @@ def cmd_solve(args) -> int:
 
     def progress(msg):
         print(f"[solve] {msg}", file=sys.stderr, flush=True)
-    sol = solve(problem, options, warm_start=warm, progress=progress)
+    with _executor(args) as ex:
+        sol = solve(problem, options, warm_start=warm, progress=progress, executor=ex)
     out = _out_dir(args, problem, "solve")
     sol.save(out, plot=not args.no_plot)
     summary = sol.summary()
@@ -314,8 +355,10 @@ def cmd_pareto(args) -> int:
     from .pareto import pareto_front
     problem, options = _load(args, require_free=True)
     _check_points(args.points)
-    front = pareto_front(problem, options, args.points, warm=not args.cold,
-                         progress=lambda m: print(f"[pareto] {m}", file=sys.stderr, flush=True))
+    with _executor(args) as ex:
+        front = pareto_front(problem, options, args.points, warm=not args.cold, executor=ex,
+                             progress=lambda m: print(f"[pareto] {m}", file=sys.stderr,
+                                                      flush=True))
     out = _out_dir(args, problem, "pareto")
     front.save(out, plot=not args.no_plot)
     summary = front.summary()
@@ -343,8 +386,10 @@ def cmd_fronts(args) -> int:
     if args.quick:
         options = options.replace(multistart=0)
     thetas = np.linspace(0, -90, 7 if args.quick else 19)
-    fam = all_fronts(problem, options, points=4 if args.quick else args.points, thetas=thetas,
-                     progress=lambda m: print(f"[fronts] {m}", file=sys.stderr, flush=True))
+    with _executor(args) as ex:
+        fam = all_fronts(problem, options, points=4 if args.quick else args.points,
+                         thetas=thetas, executor=ex,
+                         progress=lambda m: print(f"[fronts] {m}", file=sys.stderr, flush=True))
     summary = {"problem": problem.name, "reference_cycle_displacement_cm": fam.reference_cm,
                "reference_torque_cost_N2cm2": fam.reference_N2cm2,
                "fronts": {k: [p.row() for p in f.points] for k, f in fam.fronts.items()},
@@ -386,13 +431,15 @@ def cmd_baseline_nsga2(args, problem, options) -> int:
     from .baselines import hypervolume, nsga2_baseline
     from .executor import local_executor
     from .nlp.design import DesignSpace
-    res = nsga2_baseline(problem, options.free, generations=args.generations,
-                         population=args.population, seed=args.seed, workers=args.workers,
-                         progress=lambda m: print(f"[nsga2] {m}", file=sys.stderr, flush=True))
-    space = DesignSpace.from_problem(problem, options)
-    tasks = [(problem, space.overrides(d), options.steps_per_cycle) for d in res.d]
-    with local_executor(None, args.workers, tasks=len(tasks)) as ex:
-        lcs = list(ex.map(_reevaluate, tasks))
+    with _executor(args) as given:
+        res = nsga2_baseline(problem, options.free, generations=args.generations,
+                             population=args.population, seed=args.seed, workers=args.workers,
+                             executor=given, progress=lambda m: print(f"[nsga2] {m}",
+                                                                      file=sys.stderr, flush=True))
+        space = DesignSpace.from_problem(problem, options)
+        tasks = [(problem, space.overrides(d), options.steps_per_cycle) for d in res.d]
+        with local_executor(given, args.workers, tasks=len(tasks)) as ex:
+            lcs = list(ex.map(_reevaluate, tasks))
     rows = [{"design": des, "third_cycle_displacement_cm": float(a),
              "third_cycle_torque_cost_N2cm2": float(b), "cycle_displacement_cm": lc[0],
              "torque_cost_N2cm2": lc[1], "limit_cycle_converged": lc[2]}
@@ -443,11 +490,12 @@ def cmd_baseline(args) -> int:
         raise ProblemError(f"--workers: must be an integer >= 1, got {args.workers}")
     if args.method == "nsga2":
         return cmd_baseline_nsga2(args, problem, options)
-    res = evolutionary_baseline(problem, options.free, generations=args.generations,
-                                population=args.population, seed=args.seed,
-                                workers=args.workers,
-                                progress=lambda m: print(f"[baseline] {m}", file=sys.stderr,
-                                                         flush=True))
+    with _executor(args) as ex:
+        res = evolutionary_baseline(problem, options.free, generations=args.generations,
+                                    population=args.population, seed=args.seed,
+                                    workers=args.workers, executor=ex,
+                                    progress=lambda m: print(f"[baseline] {m}",
+                                                             file=sys.stderr, flush=True))
     from .nlp.design import DesignSpace
     best = problem.replace(**DesignSpace.from_problem(problem, options).overrides(res.d))
     lc = limit_cycle(best, steps_per_cycle=problem.simulation.steps_per_cycle)
@@ -484,6 +532,50 @@ def cmd_baseline(args) -> int:
             print(f"  {k:>14} = {v:10.4f}")
         print(f"written to {out}/")
     return 0
+
+
+def cmd_atlas(args) -> int:
+    from . import results
+    from .atlas import (PAPER_DESIGNS, atlas, atlas_figure, grid_problems, inputs_yaml,
+                        parse_axis)
+    extra = [f"codesign.multistart={args.multistart}"] if args.multistart is not None else []
+    problem, options = _load(args, extra, require_free=True)
+    if not args.grid:
+        raise ProblemError("--grid: at least one axis, e.g. --grid body.drag_N=0:22:12 "
+                           "--grid medium.depth_scale=0.25:2:8")
+    axes = tuple(parse_axis(g) for g in args.grid)
+    grid_problems(problem, axes)              # every grid point valid before any work
+    fixed = {} if args.no_fixed else dict(PAPER_DESIGNS)
+    args.grid_axes = [{"field": a.field, "values": list(a.values)} for a in axes]
+    out = _out_dir(args, problem, "atlas")
+    inputs = inputs_yaml(problem, options, axes, fixed)
+    if (out / "atlas.yaml").is_file():
+        if (out / "atlas.yaml").read_text() != inputs:
+            raise ProblemError(f"--out {out}: holds an atlas of other inputs (its atlas.yaml "
+                               f"differs); choose another folder")
+    else:
+        results._check_target(out)
+        results.write_files(out, {results.MARKER: "one codesign atlas (points/ fill in as they "
+                                                  "finish)\n", "atlas.yaml": inputs})
+
+    def say(msg):
+        print(f"[atlas] {msg}", file=sys.stderr, flush=True)
+    with _executor(args) as ex:
+        res = atlas(problem, options, axes, fixed=fixed, executor=ex, folder=out, progress=say)
+    header, rows = res.table()
+    summary = res.summary()
+    files = {"atlas.csv": results.to_csv(header, rows), "atlas.json": results.to_json(summary),
+             "problem.yaml": results.bundle_yaml(problem, options)}
+    if not args.no_plot:
+        files["atlas.png"] = results.figure_png(atlas_figure(res))
+    results.write_files(out, files)
+    bad = summary["failed_or_unverified"]
+    if args.json:
+        print(results.to_json(summary), end="")
+    else:
+        print(f"{len(res.rows)} points ({res.computed} solved by this run, the rest stored), "
+              f"{len(bad)} failed or unverified, {res.wall_time_s:.1f} s; written to {out}/")
+    return 0 if not bad else 3
 
 
 def _assemble_report(base: Path, quick: bool) -> Path:
@@ -550,7 +642,7 @@ def cmd_study(args) -> int:
 
 COMMANDS = {"study": cmd_study, "simulate": cmd_simulate, "sweep": cmd_sweep, "solve": cmd_solve,
             "inspect": cmd_inspect, "pareto": cmd_pareto, "fronts": cmd_fronts,
-            "baseline": cmd_baseline}
+            "baseline": cmd_baseline, "atlas": cmd_atlas}
 
 
 def main(argv=None) -> int:

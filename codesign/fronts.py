@@ -54,14 +54,28 @@ class HardStopPoint:
     message: str
 
 
-def hard_stop_family(reference: Problem, thetas, N: int) -> list[HardStopPoint]:
-    out = []
-    for th in thetas:
-        pr = reference.replace(**{"design.spring": "hard_stop", "design.theta_low_deg": float(th)})
-        lc = limit_cycle(pr, steps_per_cycle=N, max_cycles=300, tol=1e-8)
-        out.append(HardStopPoint(float(th), lc.last.success, lc.converged,
-                                 lc.cycle_displacement_cm, lc.torque_cost_N2cm2, lc.message))
-    return out
+def _hard_stop_point(task) -> HardStopPoint:
+    reference, th, N = task
+    pr = reference.replace(**{"design.spring": "hard_stop", "design.theta_low_deg": float(th)})
+    lc = limit_cycle(pr, steps_per_cycle=N, max_cycles=300, tol=1e-8)
+    return HardStopPoint(float(th), lc.last.success, lc.converged, lc.cycle_displacement_cm,
+                         lc.torque_cost_N2cm2, lc.message)
+
+
+def hard_stop_family(reference: Problem, thetas, N: int, executor=None) -> list[HardStopPoint]:
+    """The hard stop's limit cycle at each θ_low (independent tasks on ``executor``; default:
+    this process)."""
+    from .executor import SerialExecutor
+    ex = executor or SerialExecutor()
+    return list(ex.map(_hard_stop_point, [(reference, th, N) for th in thetas]))
+
+
+def _family_front(task) -> ParetoFront:
+    """One family's front (a picklable task; its solves run in the worker's own process)."""
+    from .executor import SerialExecutor
+    reference, fam, options, points = task
+    pr, opts = family_problem(reference, fam, options)
+    return pareto_front(pr, opts, points, executor=SerialExecutor())
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,7 +88,11 @@ class Families:
 
 
 def all_fronts(reference: Problem, options: SolveOptions | None = None, points: int = 10,
-               thetas=None, progress=None) -> Families:
+               thetas=None, progress=None, executor=None) -> Families:
+    """Every family's front and the hard-stop family. The fronts are independent of each other,
+    and so are the hard-stop points: they run as tasks on ``executor`` (default: local
+    processes on all cores; a Dask cluster with ``codesign.executor.executor_from``)."""
+    from .executor import local_executor
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
     options = options or SolveOptions()
@@ -87,13 +105,16 @@ def all_fronts(reference: Problem, options: SolveOptions | None = None, points: 
     say(f"reference (hard stop, θ_low = −45°): {ref.cycle_displacement_cm:.4f} cm/cycle, "
         f"⟨T²⟩ {ref.torque_cost_N2cm2:.5g} N²·cm²")
     fronts: dict[str, ParetoFront] = {}
-    for fam in FAMILIES:
-        say(f"front: {fam}")
-        pr, opts = family_problem(reference, fam, options)
-        fronts[fam] = pareto_front(pr, opts, points,
-                                   progress=lambda m, f=fam: say(f"  [{f}] {m}"))
-    say(f"hard-stop family: {len(thetas)} θ_low values by simulation")
-    hs = hard_stop_family(reference, thetas, N)
+    with local_executor(executor, tasks=len(FAMILIES)) as ex:
+        say(f"fronts of {', '.join(FAMILIES)}: {points} points each, one task per family")
+        for fam, front in zip(FAMILIES, ex.map(_family_front, [(reference, fam, options, points)
+                                                               for fam in FAMILIES])):
+            fronts[fam] = front
+            ok = sum(p.success and p.verified for p in front.points)
+            say(f"  [{fam}] {ok} of {len(front.points)} points verified "
+                f"({front.wall_time_s:.0f} s)")
+        say(f"hard-stop family: {len(thetas)} θ_low values by simulation")
+        hs = hard_stop_family(reference, thetas, N, executor=ex)
     return Families(ref.cycle_displacement_cm, ref.torque_cost_N2cm2, fronts, hs,
                     time.perf_counter() - t0)
 

@@ -195,8 +195,10 @@ def front_rows(front: ParetoFront):
 
 
 def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, warm: bool = True,
-                 progress=None, cache=None) -> ParetoFront:
-    """ε-constraint front of ``problem`` over ``options.free`` with ``points`` points."""
+                 progress=None, cache=None, executor=None) -> ParetoFront:
+    """ε-constraint front of ``problem`` over ``options.free`` with ``points`` points.
+    ``executor`` runs the multistart of the max-Δx end (default: local processes); the other
+    points are a warm-started chain, one after another."""
     if points < 2:
         raise ValueError("points: must be >= 2 (the two ends of the front)")
     say = progress or (lambda msg: None)
@@ -207,7 +209,8 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
                                min_displacement_cm=None)
         if starts or single:
             opts = opts.replace(multistart=0)
-        return solve(problem, opts, warm_start=warm_start, starts=starts, cache=cache)
+        return solve(problem, opts, warm_start=warm_start, starts=starts, cache=cache,
+                     executor=executor)
 
     t0 = time.perf_counter()
     top = run("max_displacement")

@@ -16,7 +16,7 @@ import yaml
 
 from .validate import load_yaml
 
-from .executor import local_executor
+from .executor import executor_workers, local_executor
 from .problem import Problem, ProblemError
 from .resources import MAX_SWEEP_VALUES
 
@@ -142,7 +142,7 @@ def sweep(problem: Problem, param: str, values, workers: int | None = None,
     for v in values:                          # bad values fail here, before anything runs
         problem.replace(**{param: v})
     t0 = time.perf_counter()
-    n = getattr(executor, "_max_workers", None) if executor is not None else min(
+    n = executor_workers(executor) if executor is not None else min(
         workers or _cores(), len(values))
     rows = _map(_run_one, [(problem, param, v) for v in values], f"sweep {param}",
                 [f"{param}={v}" for v in values], executor, workers, progress)

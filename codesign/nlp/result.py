@@ -60,11 +60,20 @@ class WarmStart:
             path = path / "latest"                # a command's folder: its newest run
         if path.is_dir():
             path = path / "solution.npz"
+        return WarmStart._read(path, f"--warm-start {path}")
+
+    @staticmethod
+    def from_npz(data: bytes) -> "WarmStart":
+        """From the bytes :meth:`to_npz` wrote."""
+        return WarmStart._read(io.BytesIO(data), "warm start")
+
+    @staticmethod
+    def _read(path, what: str) -> "WarmStart":
         try:
             with np.load(path, allow_pickle=False) as z:
                 a = {k: z[k] for k in ("w", "d", "lam_g", "lam_x", "F0", "N", "space_names")}
         except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise ProblemError(f"--warm-start {path}: not a readable codesign solution "
+            raise ProblemError(f"{what}: not a readable codesign solution "
                                f"({type(exc).__name__}: {exc})") \
                 from None
         return WarmStart(tuple(str(s) for s in a["space_names"]), int(a["N"]), a["w"], a["d"],
