@@ -382,3 +382,45 @@ def atlas_figure(res: AtlasResult):
                  fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def atlas_markdown(res: AtlasResult, command: str = "") -> str:
+    """A report section from an atlas: what was solved, the optimal Δx over the grid, and the
+    gain over each fixed design (min / median / max, and where a fixed design does better)."""
+    dx = res.grid("cycle_displacement_cm")
+    okm = np.array([[res.ok(i)] for i in sorted(res.rows)]).reshape(res.shape)
+    good = dx[okm]
+    lines = [f"Co-design at each of {dx.size} grid points "
+             f"({' × '.join(f'{a.field} {min(a.values):g}…{max(a.values):g} ({len(a.values)})' for a in res.axes)}), "
+             f"free {', '.join(res.options.free)}, objective {res.options.objective}, "
+             f"N = {res.options.steps_per_cycle} steps/cycle; the seed point (grid centre) from "
+             f"{res.options.multistart + 1} starts, every other point warm-started from its "
+             f"neighbour towards the seed and from the fixed designs. "
+             f"{int(okm.sum())} of {dx.size} points converged and verified"
+             + (f"; failed or unverified: {', '.join(_key(i) for i in sorted(res.rows) if not res.ok(i))}"
+                if not okm.all() else "") + ".", ""]
+    if command:
+        lines[0] = f"`{command}`\n\n" + lines[0]
+    lines += ["| figure (verified points) | min | median | max |", "|---|---|---|---|",
+              f"| optimal Δx [cm/cycle] | {np.min(good):.3f} | {np.median(good):.3f} | "
+              f"{np.max(good):.3f} |" if good.size else "| optimal Δx | – | – | – |"]
+    for name in res.fixed:
+        fx = res.grid("cycle_displacement_cm", fixed=name)
+        g = (dx - fx)[okm & np.isfinite(fx)]
+        if g.size:
+            lines.append(f"| gain over {name} [cm/cycle] | {g.min():.3f} | {np.median(g):.3f} "
+                         f"| {g.max():.3f} |")
+    for name in res.fixed:
+        fx = res.grid("cycle_displacement_cm", fixed=name)
+        g = (dx - fx)[okm & np.isfinite(fx)]
+        inside = all(r["fixed"].get(name, {}).get("in_design_space") for r in res.rows.values())
+        if g.size:
+            lines.append("")
+            lines.append(f"{name}: the co-designed optimum is ahead at {int((g > 1e-4).sum())} "
+                         f"of {g.size} points, level (within 1e-4 cm) at "
+                         f"{int((abs(g) <= 1e-4).sum())}, behind at {int((g < -1e-4).sum())}"
+                         + ("" if inside else " (this design is outside the design space)")
+                         + "; best gain "
+                         f"{g.max():.3f} cm/cycle ({100 * g.max() / max(np.nanmax(fx), 1e-12):.0f} % of "
+                         f"its best Δx).")
+    return "\n".join(lines) + "\n"

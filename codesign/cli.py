@@ -49,20 +49,46 @@ def _objective_names():
     return list(OBJECTIVES)
 
 
+class _DefaultsFormatter(argparse.HelpFormatter):
+    """Help with each option's default appended, where it has one and the text does not
+    already say it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        d = action.default
+        if "default" in text or d in (None, False, [], argparse.SUPPRESS) or not action.option_strings:
+            return text
+        return f"{text} (default: {d})"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="codesign", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="command", required=True)
-    s = sub.add_parser("simulate", help="forward-simulate a design (implicit Euler)")
+    from . import __version__
+    ap = argparse.ArgumentParser(
+        prog="codesign",
+        description="Design compliant robot limbs that swim through sand or viscous fluids: "
+                    "simulate a design, co-design joint stiffnesses with IPOPT, trace Pareto "
+                    "fronts of displacement against torque cost, and reproduce the paper's "
+                    "studies. Each command writes its results under results/.",
+        epilog="Exit codes: 0 success; 2 bad input (one line, nothing written); 3 the "
+               "computation ran but did not succeed (its result, marked failed, is written); "
+               "130 interrupted. Start with: codesign solve problems/reference.yaml",
+        formatter_class=_DefaultsFormatter)
+    ap.add_argument("--version", action="version", version=f"codesign {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def _p(name, **kw):                       # every command's --help shows its defaults
+        return sub.add_parser(name, formatter_class=_DefaultsFormatter, **kw)
+    s = _p("simulate", help="forward-simulate a design (implicit Euler)")
     _add_problem_args(s)
     s.add_argument("--halving", action="store_true",
                    help="also run with half the step and report the change of the figures")
-    w = sub.add_parser("sweep", help="one-parameter sweep of the simulator, over all cores")
+    w = _p("sweep", help="one-parameter sweep of the simulator, over all cores")
     _add_problem_args(w)
     w.add_argument("--param", required=True, help="dotted field to sweep, e.g. design.k_minus")
     w.add_argument("--values", required=True, help="start:stop:step, a comma list or [a, b]")
     w.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     _add_scheduler(w)
-    o = sub.add_parser("solve", help="co-design: IPOPT over the periodic cycle and the design")
+    o = _p("solve", help="co-design: IPOPT over the periodic cycle and the design")
     _add_problem_args(o)
     o.add_argument("--free", action="append", default=[], metavar="dotted.key",
                    help="free a design field (repeatable): a scalar field frees one uniform "
@@ -79,27 +105,33 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--multistart", type=int, default=None,
                    help="extra seeded starting designs (Latin hypercube)")
     _add_scheduler(o)
-    i = sub.add_parser("inspect", help="list the model's CasADi functions, the NLP's sparsity")
+    i = _p("inspect", help="list the model's CasADi functions, the NLP's sparsity")
     _add_problem_args(i)
-    i.add_argument("--free", action="append", default=[], metavar="dotted.key")
+    i.add_argument("--free", action="append", default=[], metavar="dotted.key",
+                   help="show the cycle NLP for these free design fields (repeatable)")
     i.add_argument("--export", default=None, metavar="DIR",
                    help="save the functions (*.casadi) and generated C code (model.c) here")
-    r = sub.add_parser("pareto", help="ε-constraint front of Δx/cycle vs <T^2>, warm-started")
+    r = _p("pareto", help="ε-constraint front of Δx/cycle vs <T^2>, warm-started")
     _add_problem_args(r)
-    r.add_argument("--free", action="append", default=[], metavar="dotted.key")
-    r.add_argument("--points", type=int, default=10)
+    r.add_argument("--free", action="append", default=[], metavar="dotted.key",
+                   help="free a design field (repeatable): a scalar field frees one uniform "
+                        "value, a list one value per joint")
+    r.add_argument("--points", type=int, default=10,
+                   help="points on the front, both ends included (2 to 200; default 10)")
     r.add_argument("--cold", action="store_true", help="solve every point cold (no warm starts)")
     _add_scheduler(r)
-    f = sub.add_parser("fronts", help="the paper's design families on one normalised figure")
+    f = _p("fronts", help="the paper's design families on one normalised figure")
     _add_problem_args(f)
-    f.add_argument("--points", type=int, default=10)
+    f.add_argument("--points", type=int, default=10,
+                   help="points on each family's front (2 to 200; default 10)")
     f.add_argument("--quick", action="store_true",
                    help="4 points per front, 7 hard-stop angles, single-start solves")
     _add_scheduler(f)
-    b = sub.add_parser("baseline", help="evolutionary baselines: the paper's single-objective "
+    b = _p("baseline", help="evolutionary baselines: the paper's single-objective "
                                         "search (DE) or NSGA-II's front (pymoo)")
     _add_problem_args(b)
-    b.add_argument("--free", action="append", default=[], metavar="dotted.key")
+    b.add_argument("--free", action="append", default=[], metavar="dotted.key",
+                   help="design fields the search chooses (repeatable), as for solve")
     b.add_argument("--method", choices=["de", "nsga2"], default="de",
                    help="de: differential evolution on the third-cycle Δx (default); nsga2: "
                         "pymoo's NSGA-II on (Δx, <T^2>) of the third cycle, front re-evaluated "
@@ -110,7 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     b.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     _add_scheduler(b)
-    a = sub.add_parser("atlas", help="co-design at every point of a grid of environments "
+    a = _p("atlas", help="co-design at every point of a grid of environments "
                                      "(resumable; Dask-ready)")
     _add_problem_args(a)
     a.add_argument("--grid", action="append", default=[], metavar="dotted.field=lo:hi:count",
@@ -124,10 +156,13 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--no-fixed", action="store_true",
                    help="do not compare with the paper's optimal and suboptimal designs")
     _add_scheduler(a)
-    st = sub.add_parser("study", help="one of the paper's studies: CSV + PNG + summary.md")
+    st = _p("study", help="one of the paper's studies: CSV + PNG + summary.md")
     st.add_argument("name", help="stiffness-sweep, joint-wise, torque-cost, body-drag, "
-                                 "drag-depth, media, fabrication")
-    st.add_argument("problem", nargs="?", default="problems/reference.yaml")
+                                 "drag-depth, media, fabrication; all (every study, then "
+                                 "REPORT.md); report (only reassemble REPORT.md)")
+    st.add_argument("problem", nargs="?", default="problems/reference.yaml",
+                    help="the reference problem the studies vary (default: "
+                         "problems/reference.yaml)")
     st.add_argument("--set", dest="overrides", action="append", default=[],
                     metavar="dotted.key=VALUE")
     st.add_argument("--quick", action="store_true", help="coarse grids (minutes → seconds)")
@@ -179,7 +214,9 @@ def cmd_simulate(args) -> int:
             cyc = ", ".join(f"{d:.4f}" for d in res.cycle_displacement_cm)
             print(f"  net displacement over {res.cycles} cycles: {res.net_displacement_cm:.4f} cm")
             print(f"  per cycle [cm]: {cyc}")
-            print(f"  torque cost <T^2>: {res.torque_cost_N2cm2:.6g} N^2·cm^2")
+            print(f"  torque cost <T^2> over all {res.cycles} cycles (start-up included): "
+                  f"{res.torque_cost_N2cm2:.6g} N^2·cm^2; over the last cycle: "
+                  f"{res.last_cycle_torque_cost_N2cm2:.6g} N^2·cm^2")
             if res.halving and res.halving.get("success"):
                 print(f"  step halving: Δ(net displacement) "
                       f"{100 * res.halving['rel_change_net_displacement']:.3f} %, Δ<T^2> "
@@ -395,17 +432,22 @@ def cmd_fronts(args) -> int:
                "fronts": {k: [p.row() for p in f.points] for k, f in fam.fronts.items()},
                "hard_stop": [dataclasses.asdict(p) for p in fam.hard_stop],
                "wall_time_s": fam.wall_time_s, "provenance": results.provenance()}
+    # one column per design value (the families free different ones; empty where not free)
+    per_family = {k: front_rows(f) for k, f in fam.fronts.items()}
+    names = []
+    for h, _ in per_family.values():
+        names += [n for n in h[11:] if n not in names]
     header = ["family", "budget_N2cm2", "cycle_displacement_cm", "torque_cost_N2cm2", "status",
-              "verified", "non_dominated", "kind", "design"]
+              "verified", "non_dominated", "kind", "theta_low_deg"] + names
     rows = []
-    for k, f in fam.fronts.items():
-        h, rs = front_rows(f)
+    for k, (h, rs) in per_family.items():
         for r in rs:
-            design = " ".join(f"{n}={v!r}" for n, v in zip(h[11:], r[11:]) if v == v)
-            rows.append([k, r[1], r[2], r[3], r[4], r[5], r[6], r[0], design])
+            vals = dict(zip(h[11:], r[11:]))
+            rows.append([k, r[1], r[2], r[3], r[4], r[5], r[6], r[0], ""] +
+                        [vals.get(n, "") for n in names])
     rows += [["hard stop", float("nan"), p.cycle_displacement_cm, p.torque_cost_N2cm2,
               "ok" if p.success and p.converged else p.message, p.success and p.converged,
-              "", "simulation", f"theta_low_deg={p.theta_low_deg:g}"] for p in fam.hard_stop]
+              "", "simulation", p.theta_low_deg] + [""] * len(names) for p in fam.hard_stop]
     out = _out_dir(args, problem, "fronts")
     results.write_bundle(out, {"problem.yaml": results.bundle_yaml(problem, options),
                                "fronts.json": results.to_json(summary),

@@ -22,6 +22,7 @@ import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import warnings
 from pathlib import Path
@@ -120,6 +121,19 @@ class NativeFunction:
         return [o.T for o in outs]
 
 
+_NOTICED = False
+
+
+def _notice_once() -> None:
+    """Say once per process that the model is being compiled (the first run takes ~10 s more;
+    later runs load the cached libraries)."""
+    global _NOTICED
+    if not _NOTICED:
+        _NOTICED = True
+        print(f"codesign: compiling the model functions to C (first run only; cached in "
+              f"{cache_dir()})", file=sys.stderr, flush=True)
+
+
 def _library(fun: ca.Function) -> Path | None:
     """The shared library of ``fun``'s generated C (built and cached on first use), or None."""
     global _WARNED
@@ -141,6 +155,7 @@ def _library(fun: ca.Function) -> Path | None:
                                 ).hexdigest()[:20]
         lib = cache_dir() / f"{name}_{digest}.so"
         if not lib.exists():
+            _notice_once()
             lib.parent.mkdir(parents=True, exist_ok=True)
             part = lib.with_suffix(f".{os.getpid()}.part")
             proc = subprocess.run([cc, *CFLAGS, str(src), "-o", str(part), "-lm"],

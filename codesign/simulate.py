@@ -80,6 +80,15 @@ class SimulationResult:
     problem: Problem | None = field(default=None, repr=False)
     provenance: dict = field(default_factory=dict, repr=False)
 
+    @property
+    def last_cycle_torque_cost_N2cm2(self) -> float:
+        """⟨T²⟩ over the last simulated cycle alone [N²·cm²] — when the motion has settled, the
+        limit cycle's figure that ``solve`` and ``pareto`` report. ``torque_cost_N2cm2`` is the
+        mean over every simulated step, the start-up from the straight limb included."""
+        if not self.success:
+            return math.nan
+        return float(np.mean(self.trajectory.torque[-self.steps_per_cycle:] ** 2))
+
     def summary(self) -> dict:
         """The JSON summary (no trajectory), as ``summary.json`` holds it."""
         out = {
@@ -90,6 +99,8 @@ class SimulationResult:
             "cycle_displacement_cm": list(self.cycle_displacement_cm),
             "third_cycle_displacement_cm": self.third_cycle_displacement_cm,
             "torque_cost_N2cm2": self.torque_cost_N2cm2,
+            "torque_cost_over": "all simulated cycles, the start-up included",
+            "last_cycle_torque_cost_N2cm2": self.last_cycle_torque_cost_N2cm2,
             "recovered_steps": len(self.recovered_steps),
             "recovered_step_indices": list(self.recovered_steps),
             "unrecovered_steps": self.unrecovered_steps,

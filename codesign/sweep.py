@@ -112,12 +112,15 @@ def run_many(problems, label: str = "simulations", workers: int | None = None,
 
 
 class Progress:
-    """A one-line progress bar on stderr."""
+    """Progress on stderr: a one-line bar redrawn in place on a terminal; on anything else (a
+    log file, a pipe) plain lines, one per 10 % of the work and one at the end, with no ``\r``."""
 
     def __init__(self, total: int, label: str, stream=None):
         self.total, self.label, self.done = total, label, 0
         self.stream = stream if stream is not None else sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.t0 = time.perf_counter()
+        self._next = 0
         self._draw()
 
     def advance(self, note: str = ""):
@@ -125,9 +128,16 @@ class Progress:
         self._draw(note)
 
     def _draw(self, note: str = ""):
+        el = time.perf_counter() - self.t0
+        if not self.tty:
+            if self.done >= self._next or self.done == self.total:
+                self.stream.write(f"{self.label}: {self.done}/{self.total} done, {el:.1f} s"
+                                  f"{'; ' + note if note else ''}\n")
+                self._next = self.done + max(1, self.total // 10)
+            self.stream.flush()
+            return
         w = 30
         fill = int(w * self.done / max(self.total, 1))
-        el = time.perf_counter() - self.t0
         self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (w - fill)}] "
                           f"{self.done}/{self.total} {el:5.1f} s {note:<30}")
         if self.done == self.total:
