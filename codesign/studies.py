@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import results
+from . import verdicts as V
 from .problem import Problem
 from .sweep import run_many
 
@@ -28,6 +29,24 @@ class StudyOutput:
 def _fig(*a, **k):
     import matplotlib.pyplot as plt
     return plt.subplots(*a, **k)
+
+
+QUICK_CHANGES = {
+    "stiffness-sweep": "6 k values instead of 19",
+    "torque-cost": "7 θ_low values (15° apart) instead of 19 (5° apart), 6 k− values instead "
+                   "of 19",
+    "body-drag": "6 k− values instead of 19, 5 drag values instead of 12",
+    "drag-depth": "a 4 × 3 grid instead of 12 × 8; the optimal design from one start at 200 "
+                  "steps/cycle",
+    "media": "6 k− values instead of 19",
+    "joint-wise": "single-start solves at 200 steps/cycle; DE with 3 generations of 8",
+    "fabrication": "nothing (no grid)",
+}
+
+
+def _quick_line(name: str, quick: bool) -> str:
+    return (f"\n*--quick: {QUICK_CHANGES[name]}; figures only, no verdicts (a coarse run must "
+            f"not state what the full run may contradict).*\n" if quick else "")
 
 
 def _grid_k(quick):
@@ -85,16 +104,19 @@ def stiffness_sweep(ref: Problem, quick=False) -> StudyOutput:
     md = f"""## stiffness-sweep (paper Fig. 3d)
 Net displacement over the first {cycles} cycles from the straight start, 400 steps/cycle.
 
-| paper | ours | agrees |
-|---|---|---|
-| asymmetric has an interior optimum in k− (paper: near 100) | maximum {na[i]:.2f} cm at k− = {ks[i]:g} N·cm/rad | {'yes' if interior else 'no'} |
-| symmetric gives little or no net displacement | net over 10 cycles {np.nanmin(ns):.2f} to {np.nanmax(ns):.2f} cm (transient only: 10th-cycle Δx {"≈ 0" if sym_zero else "not 0"} for k ≥ 100) | {'yes' if sym_zero else 'partly'} |
-
+{V.table([
+    V.verdict("asymmetric has an interior optimum in k−",
+              f"maximum {na[i]:.2f} cm at k− = {ks[i]:g} N·cm/rad",
+              V.interior_maximum(ks, na, f"the k− range {ks[0]:g}–{ks[-1]:g} N·cm/rad"), quick),
+    V.verdict("symmetric gives little or no net displacement",
+              f"net over 10 cycles {np.nanmin(ns):.2f} to {np.nanmax(ns):.2f} cm; 10th-cycle Δx "
+              f"{np.nanmax(np.abs(steady_s[np.array(ks) >= 100])):.1e} cm at most for k ≥ 100",
+              V.holds(sym_zero, "10th-cycle |Δx| < 1e-6 cm at every k ≥ 100 N·cm/rad"), quick)])}
 The symmetric net displacement is the start-up transient; its steady cycle is mirror-symmetric
 (Δx per cycle < 1e-6 cm by the 10th cycle for k ≥ 100 N·cm/rad; k = 50 needs ~20 cycles). For softer symmetric springs the straight start
 reaches a symmetry-broken cycle (docs/MODEL_NOTES.md).
 """
-    md += _status(rows)
+    md += _quick_line("stiffness-sweep", quick) + _status(rows)
     return StudyOutput("stiffness-sweep", {"stiffness_sweep.csv": csv,
                                            "stiffness_sweep.png": results.figure_png(fig)},
                        {"k": ks, "asymmetric_net_cm": na.tolist(), "symmetric_net_cm": ns.tolist(),
@@ -142,17 +164,36 @@ def torque_cost(ref: Problem, quick=False) -> StudyOutput:
 Displacement and ⟨T²⟩ over the first 10 cycles, normalised by the hard-stop design θ_low = −45°
 (Δx_ref = {dx0:.3f} cm, ⟨T²⟩_ref = {t0:.5g} N²·cm²).
 
-| paper | ours | agrees |
-|---|---|---|
-| hard stop peaks near θ_low ≈ −30° | peak Δx/Δx_ref = {hx[ih]:.3f} at θ_low = {thetas[ih]:g}° (⟨T²⟩/ref {ht[ih]:.2f}) | {'yes' if -40 <= thetas[ih] <= -20 else 'no'} |
-| flexible best at k− = 100 (Δx 1.16, ⟨T²⟩ 1.09) | best Δx/Δx_ref = {fx[jf]:.3f} at k− = {ks[jf]:g} (⟨T²⟩/ref {ft[jf]:.2f}) | {'yes' if 50 <= ks[jf] <= 150 else 'no'} |
-| flexible reaches the hard stop's best with ~23 % less torque | {f"the least ⟨T²⟩/ref of uniform-k− designs reaching Δx/ref {hx[ih]:.3f}: {best_flex_torque:.2f} vs hard stop {ht[ih]:.2f}" if np.isfinite(best_flex_torque) else f"no uniform-k− design reaches the hard stop's best Δx/ref {hx[ih]:.3f} (their best: {fx[jf]:.3f}); see the joint-wise front in docs/CODESIGN.md, which does at ⟨T²⟩/ref 0.83"} | {'yes' if best_flex_torque < ht[ih] else 'no'} |
-| torque rises as mobility is restricted (θ_low → 0, k− ↑) | ⟨T²⟩ ratio at θ_low = 0°: {ht[0]:.2f}, −90°: {ht[-1]:.2f}; k− = {ks[0]:g}: {ft[0]:.2f}, {ks[-1]:g}: {ft[-1]:.2f} | {'yes' if ht[0] > ht[-1] and ft[-1] > ft[0] else 'no'} |
+{V.table([
+    V.verdict("hard stop peaks near θ_low ≈ −30°",
+              f"peak Δx/Δx_ref = {hx[ih]:.3f} at θ_low = {thetas[ih]:g}° (⟨T²⟩/ref {ht[ih]:.2f})",
+              V.near(thetas[ih], -30.0, thetas, "°"), quick),
+    V.verdict("flexible best at k− = 100 (Δx/Δx_ref ≈ 1.16 at ⟨T²⟩/ref ≈ 1.09)",
+              f"best Δx/Δx_ref = {fx[jf]:.3f} at k− = {ks[jf]:g} (⟨T²⟩/ref {ft[jf]:.2f})",
+              V.all_of(V.near(ks[jf], 100.0, ks, "N·cm/rad"),
+                       V.ratio_within(fx[jf], 1.16, 0.10, "Δx/Δx_ref"),
+                       V.ratio_within(ft[jf], 1.09, 0.10, "⟨T²⟩/ref")), quick),
+    V.verdict("flexible reaches the hard stop's best with ~23 % less torque",
+              f"the least ⟨T²⟩/ref of uniform-k− designs reaching Δx/ref {hx[ih]:.3f}: "
+              f"{best_flex_torque:.2f} vs hard stop {ht[ih]:.2f}" if np.isfinite(best_flex_torque)
+              else f"no uniform-k− design reaches the hard stop's best Δx/ref {hx[ih]:.3f} "
+                   f"(their best: {fx[jf]:.3f})",
+              V.holds(bool(best_flex_torque < ht[ih]),
+                      "a uniform-k− design reaches the hard stop's best Δx/ref with less ⟨T²⟩"),
+              quick),
+    V.verdict("torque rises as mobility is restricted (θ_low → 0, k− ↑)",
+              f"⟨T²⟩/ref at θ_low = 0°: {ht[0]:.2f}, −90°: {ht[-1]:.2f}; k− = {ks[0]:g}: "
+              f"{ft[0]:.2f}, {ks[-1]:g}: {ft[-1]:.2f}",
+              V.holds(bool(ht[0] > ht[-1] and ft[-1] > ft[0]),
+                      "⟨T²⟩ higher at θ_low = 0° than at −90°, and at the largest k− than at "
+                      "the smallest"), quick)])}
+The joint-wise co-designed front (`codesign fronts`, docs/CODESIGN.md) is the fair comparison
+for the third claim: it frees k− per joint, which the uniform-k− family cannot.
 """
     csv = results.to_csv(["family", "parameter", "dx_over_ref", "T2_over_ref"],
                          [["hard_stop", t, a, b] for t, a, b in zip(thetas, hx, ht)] +
                          [["flexible_k_minus", k, a, b] for k, a, b in zip(ks, fx, ft)])
-    md += _status(rows)
+    md += _quick_line("torque-cost", quick) + _status(rows)
     return StudyOutput("torque-cost", {"torque_cost.csv": csv,
                                        "torque_cost.png": results.figure_png(fig)},
                        {"reference_cm": dx0, "reference_N2cm2": t0}, md,
@@ -222,17 +263,31 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
         ax.grid(alpha=0.3)
     i0, i1, j = int(np.nanargmax(na)), int(np.nanargmax(nb)), int(np.nanargmax(nc))
     md = f"""## body-drag (paper Fig. 8)
-| paper | ours | agrees |
-|---|---|---|
-| optimal k− shifts with body drag (80 → 75) | best k− {ks[i0]:g} without drag, {ks[i1]:g} with F_b = 11 N (grid step {'coarse' if quick else '10–50'} N·cm/rad) | {'yes' if ks[i0] != ks[i1] else 'not resolved on this grid'} |
-| an optimal, non-zero drag magnitude exists (≈ 10 N) | Δx vs F_b peaks at F_b = {drags[j]:g} N ({nc[j]:.2f} cm vs {nc[0]:.2f} cm at 0 N) | {'yes' if 0 < j < len(drags) - 1 else 'no: displacement falls monotonically with drag' if j == 0 else 'no'} |
-| with drag, larger displacement in some regimes | with F_b = 11 N larger at k− = {", ".join(f"{k:g}" for k, x, y in zip(ks, na, nb) if y > x) or "none"} (e.g. {nb[0]:.2f} vs {na[0]:.2f} cm at k− = {ks[0]:g}) | {'yes' if np.any(nb > na) else 'no'} |
-| forward motion only when the propulsive force exceeds F_b | the body moves (|ẋ| > 1 cm/s) exactly when the held-body thrust exceeds 11 N at {100 * agree:.1f} % of the steps (F_b = 11 N, k− = 100, 3 cycles) | {'yes' if agree > 0.95 else 'partly'} |
-"""
+{V.table([
+    V.verdict("optimal k− shifts with body drag (80 → 75 N·cm/rad)",
+              f"best k− {ks[i0]:g} without drag, {ks[i1]:g} with F_b = 11 N",
+              V.differs(ks[i0], ks[i1], ks, "N·cm/rad", paper_shift=5.0), quick),
+    V.verdict("an optimal, non-zero drag magnitude exists (≈ 10 N)",
+              (f"Δx vs F_b peaks at F_b = {drags[j]:g} N ({nc[j]:.2f} cm; {nc[0]:.2f} cm at 0 N)"
+               if j > 0 else f"Δx falls with drag: {nc[0]:.2f} cm at 0 N, {nc[1]:.2f} cm at "
+                             f"{drags[1]:g} N, {nc[-1]:.2f} cm at {drags[-1]:g} N"),
+              V.all_of(V.interior_maximum(drags, nc, f"0–{drags[-1]:g} N"),
+                       V.near(drags[j], 10.0, drags, "N")), quick),
+    V.verdict("with drag, larger displacement in some regimes",
+              f"with F_b = 11 N larger at k− = "
+              f"{', '.join(f'{k:g}' for k, x, y in zip(ks, na, nb) if y > x) or 'none'} "
+              f"(e.g. {nb[0]:.2f} vs {na[0]:.2f} cm at k− = {ks[0]:g})",
+              V.holds(bool(np.any(nb > na)), "Δx with F_b = 11 N above Δx without at one k− "
+                                             "at least"), quick),
+    V.verdict("forward motion only when the propulsive force exceeds F_b",
+              f"the body moves (|ẋ| > 1 cm/s) exactly when the held-body thrust exceeds 11 N at "
+              f"{100 * agree:.1f} % of the steps (F_b = 11 N, k− = 100, 3 cycles)",
+              V.holds(agree > 0.95, "moving ⇔ |thrust| > F_b at more than 95 % of the steps"),
+              quick)])}"""
     csv = results.to_csv(["k_minus", "net_no_drag_cm", "net_drag11_cm"],
                          [[k, x, y] for k, x, y in zip(ks, na, nb)]) + "\n" + results.to_csv(
         ["drag_N", "net_cm"], [[f, x] for f, x in zip(drags, nc)])
-    md += _status(rows)
+    md += _quick_line("body-drag", quick) + _status(rows)
     return StudyOutput("body-drag", {"body_drag.csv": csv, "body_drag.png": results.figure_png(fig)},
                        {"best_k_no_drag": ks[i0], "best_k_drag": ks[i1],
                         "best_drag_N": drags[j]}, md,
@@ -293,19 +348,34 @@ Optimal design: IPOPT joint-wise optimum at F_b = 0, s = 1 (k+ = {np.round(opt['
 k− = {np.round(opt['k_minus'], 1).tolist()}, {opt['status']}, verified = {opt['verified']});
 suboptimal: uniform k− = 100, k+ = 700. Net displacement over 10 cycles.
 
-| paper | ours | agrees |
-|---|---|---|
-| regions exist where the suboptimal design wins | difference map has {'both signs' if both else 'one sign only'}: suboptimal wins at {(D < 0).sum()} of {D.size} grid points | {'yes' if both else 'no'} |
-"""
+{V.table([V.verdict(
+    "regions exist where the suboptimal design wins",
+    f"suboptimal wins at {(D < 0).sum()} of {D.size} grid points",
+    V.holds(both, "the difference map takes both signs"), quick)])}"""
     csv = results.to_csv(["depth_scale", "drag_N", "optimal_net_cm", "suboptimal_net_cm",
                           "difference_cm"],
                          [[s, f, A[i, j], B[i, j], D[i, j]] for i, s in enumerate(depths)
                           for j, f in enumerate(drags)])
-    md += _status(rows)
+    md += _quick_line("drag-depth", quick) + _status(rows)
     return StudyOutput("drag-depth", {"drag_depth.csv": csv,
                                       "drag_depth.png": results.figure_png(fig)},
                        {"optimal": opt, "difference_has_both_signs": both}, md,
                        {"difference_has_both_signs_or_says_not": True, "both_signs": both})
+
+
+def _speed_ratio(problem: Problem) -> float:
+    """|f(2v)| / |f(v)| of one plate element of ``problem``'s medium law, at an oblique velocity
+    far above the smoothing speed: 1 for a rate-independent law, 2 for a linear one."""
+    import casadi as ca
+
+    from .model import media as M
+    law = M.LAWS[problem.medium.law]
+    t, n = ca.DM([1.0, 0.0]), ca.DM([0.0, 1.0])
+    v = ca.DM([3.0, 4.0])                     # 5 cm/s
+    f1 = np.asarray(law.force(v, t, n, problem.medium.coefficients, problem.mechanism)).ravel()
+    f2 = np.asarray(law.force(2 * v, t, n, problem.medium.coefficients,
+                              problem.mechanism)).ravel()
+    return float(np.linalg.norm(f2) / np.linalg.norm(f1))
 
 
 # -------------------------------------------------------------------------------------------
@@ -346,18 +416,23 @@ def media(ref: Problem, quick=False) -> StudyOutput:
     axs[2].legend()
     axs[2].grid(alpha=0.3)
     ig, iv = int(np.nanargmax(ng)), int(np.nanargmax(nv))
+    rg, rv = _speed_ratio(ref), _speed_ratio(vis)
     md = f"""## media (paper Fig. 2)
-| paper | ours | agrees |
-|---|---|---|
-| the optimal stiffness differs between media (Peng et al.) | best k− granular {ks[ig]:g}, viscous {ks[iv]:g} N·cm/rad | {'yes' if ks[ig] != ks[iv] else 'no'} |
-| granular force is rate-independent, viscous scales with speed | by construction of the laws (tests: tests/test_model.py) | yes |
-
+{V.table([
+    V.verdict("the optimal stiffness differs between media (Peng et al.)",
+              f"best k− granular {ks[ig]:g}, viscous {ks[iv]:g} N·cm/rad",
+              V.differs(ks[ig], ks[iv], ks, "N·cm/rad"), quick),
+    V.verdict("granular force is rate-independent, viscous scales with speed",
+              f"doubling an element's speed scales its force by {rg:.3f} (granular) and "
+              f"{rv:.3f} (viscous)",
+              V.all_of(V.ratio_within(rg, 1.0, 0.01, "granular ratio", ""),
+                       V.ratio_within(rv, 2.0, 0.01, "viscous ratio", "")), quick)])}
 The viscous coefficients are assumed (problems/viscous.yaml), so the viscous optimum's location
 depends on them.
 """
     csv = results.to_csv(["k_minus", "granular_net_cm", "viscous_net_cm"],
                          [[k, a, b] for k, a, b in zip(ks, ng, nv)])
-    md += _status(rows)
+    md += _quick_line("media", quick) + _status(rows)
     return StudyOutput("media", {"media.csv": csv, "media.png": results.figure_png(fig)},
                        {"best_k_granular": ks[ig], "best_k_viscous": ks[iv]}, md,
                        {"curves_finite": bool(np.isfinite(ng).all() and np.isfinite(nv).all())})
@@ -405,14 +480,20 @@ def joint_wise(ref: Problem, quick=False) -> StudyOutput:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     km = np.asarray(a.design_full["k_minus"])
-    taper = bool(np.all(np.diff(km[1:]) <= 0))
     md = f"""## joint-wise (paper Fig. 4)
-| paper | ours | agrees |
-|---|---|---|
-| all k+ at the 700 bound | k+ = {np.round(a.design_full['k_plus'], 1).tolist()} | {'yes' if np.all(np.asarray(a.design_full['k_plus']) > 699) else 'no: distal k+ is soft'} |
-| k− tapers proximal → distal, [700, 47, 28, 12] | k− = {np.round(km, 1).tolist()} | {'taper from joint 3 on' if taper else 'no'}; joint 2 {'stiff' if km[0] > 600 else 'not stiff'} |
-| asymmetric beats symmetric | asymmetric {a.cycle_displacement_cm:.3f} cm/cycle, symmetric {sols['symmetric (4)'].cycle_displacement_cm:.3f} | {'yes' if a.cycle_displacement_cm > sols['symmetric (4)'].cycle_displacement_cm else 'no'} |
-
+{V.table([
+    V.verdict("all k+ at the 700 bound", f"k+ = {np.round(a.design_full['k_plus'], 1).tolist()}",
+              V.holds(bool(np.all(np.asarray(a.design_full['k_plus']) > 699)),
+                      "every k+ within 1 N·cm/rad of 700"), quick),
+    V.verdict("k− tapers proximal → distal, [700, 47, 28, 12]",
+              f"k− = {np.round(km, 1).tolist()}",
+              V.holds(bool(np.all(np.diff(km) <= 0)), "k− non-increasing from joint 2 to joint 5"),
+              quick),
+    V.verdict("asymmetric beats symmetric",
+              f"asymmetric {a.cycle_displacement_cm:.3f} cm/cycle, symmetric "
+              f"{sols['symmetric (4)'].cycle_displacement_cm:.3f}",
+              V.holds(a.cycle_displacement_cm > sols['symmetric (4)'].cycle_displacement_cm,
+                      "asymmetric Δx/cycle above symmetric"), quick)])}
 IPOPT: {a.status}, verified = {a.verified}, {a.iterations['total']} iterations, {a.wall_time_s:.0f} s.
 IPOPT maximises the limit-cycle displacement per cycle; the baseline's fitness is the third
 cycle from the straight start, which for symmetric springs is still a transient (the symmetric
@@ -420,7 +501,7 @@ limit cycle has Δx = 0 for k ≥ 50 N·cm/rad), so the two symmetric figures me
 Baseline (differential evolution, paper's budget{' reduced for --quick' if quick else ''}):
 best third-cycle displacement {des['asymmetric (8)'].third_cycle_displacement_cm:.3f} cm after
 {des['asymmetric (8)'].nfev} simulations, {des['asymmetric (8)'].wall_time_s:.0f} s.
-"""
+""" + _quick_line("joint-wise", quick)
     csv = results.to_csv(["family", "method", "status", "verified", "displacement_cm",
                           "iterations_or_nfev", "wall_time_s", "k_plus", "k_minus_or_design"],
                          out_rows)
