@@ -424,3 +424,22 @@ def atlas_markdown(res: AtlasResult, command: str = "") -> str:
                          f"{g.max():.3f} cm/cycle ({100 * g.max() / max(np.nanmax(fx), 1e-12):.0f} % of "
                          f"its best Δx).")
     return "\n".join(lines) + "\n"
+
+
+def load_atlas(folder: str | Path) -> AtlasResult:
+    """An atlas back from its folder's ``atlas.json`` and ``problem.yaml``."""
+    from .nlp import load_options
+    from .problem import load_problem
+    folder = Path(folder)
+    s = json.loads((folder / "atlas.json").read_text())
+    problem = load_problem(folder / "problem.yaml")
+    options = load_options(folder / "problem.yaml")
+    axes = tuple(Axis(a["field"], tuple(a["values"])) for a in s["axes"])
+    keys = {a.field for a in axes}
+    rows = {}
+    for pt in s["points"]:
+        row = {k: v for k, v in pt.items() if k not in keys}
+        row["warm_from"] = tuple(row["warm_from"]) if row.get("warm_from") else None
+        rows[tuple(pt["index"])] = row
+    return AtlasResult(problem, options, axes, rows, s["fixed_designs"],
+                       s["computed_this_run"], s["wall_time_s"])

@@ -121,8 +121,12 @@ def all_fronts(reference: Problem, options: SolveOptions | None = None, points: 
 
 def families_figure(fam: Families, title: str = ""):
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    from matplotlib.colors import LinearSegmentedColormap
+    fig, ax = plt.subplots(figsize=(9.0, 6.0))
     rx, rt = fam.reference_cm, fam.reference_N2cm2
+    # viridis without its pale-yellow end, which vanishes on white
+    hs_cmap = LinearSegmentedColormap.from_list(
+        "viridis_dark", plt.get_cmap("viridis")(np.linspace(0.0, 0.8, 256)))
     colors = {"joint-wise asymmetric": "C0", "uniform asymmetric": "C1", "symmetric": "C2"}
     for name, front in fam.fronts.items():
         dx, t2, ok, nd = front.arrays()
@@ -133,7 +137,7 @@ def families_figure(fam: Families, title: str = ""):
                 label=f"{name} ({nvar} variable{'s' if nvar != 1 else ''}), IPOPT")
         dom = ok & ~nd
         if dom.any():
-            ax.plot(t2[dom] / rt, dx[dom] / rx, "o", mfc="none", color=c, ms=5)
+            ax.plot(t2[dom] / rt, dx[dom] / rx, "o", mfc="none", color=c, ms=6)
         bad = ~ok & np.isfinite(dx) & np.isfinite(t2)
         if bad.any():
             ax.plot(t2[bad] / rt, dx[bad] / rx, "x", color="red", ms=8, mew=2)
@@ -141,7 +145,7 @@ def families_figure(fam: Families, title: str = ""):
     if hs:
         sc = ax.scatter([p.torque_cost_N2cm2 / rt for p in hs],
                         [p.cycle_displacement_cm / rx for p in hs],
-                        c=[p.theta_low_deg for p in hs], cmap="viridis", marker="s", s=30,
+                        c=[p.theta_low_deg for p in hs], cmap=hs_cmap, marker="s", s=34,
                         edgecolors="k", linewidths=0.4,
                         label="hard stop, θ_low swept (simulation)", zorder=3)
         fig.colorbar(sc, ax=ax, label="hard-stop θ_low [deg]")
@@ -149,14 +153,21 @@ def families_figure(fam: Families, title: str = ""):
     for p in bad_hs:
         if np.isfinite(p.cycle_displacement_cm):
             ax.plot(p.torque_cost_N2cm2 / rt, p.cycle_displacement_cm / rx, "x", color="red")
-    ax.plot([1], [1], "k*", ms=14, label="reference: hard stop θ_low = −45°", zorder=4)
+    ax.plot([1], [1], "*", mfc="none", mec="k", mew=1.5, ms=18, zorder=4,
+            label="reference: hard stop θ_low = −45° (its square inside)")
+    ax.plot([1.09], [1.16], "D", mfc="none", mec="C3", mew=1.5, ms=9,
+            label="paper: best flexible, k− = 100 (1.16 at 1.09)")
+    ax.plot([1.42], [1.15], "s", mfc="none", mec="C3", mew=1.5, ms=10,
+            label="paper: best hard stop (1.15 at 1.42)")
+    ax.plot([], [], "o", mfc="none", color="0.3", ms=6,
+            label="hollow: verified but dominated by another point")
     ax.plot([], [], "x", color="red", mew=2, label="failed or not verified")
     ax.set_xlabel("torque cost ⟨T²⟩ / ⟨T²⟩_ref  [–]")
     ax.set_ylabel("displacement per cycle Δx / Δx_ref  [–]")
     ax.set_title(title or f"Pareto fronts, normalised by the hard-stop design "
                           f"(Δx_ref = {rx:.3f} cm, ⟨T²⟩_ref = {rt:.4g} N²·cm²)", fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)
     fig.tight_layout()
     return fig
 

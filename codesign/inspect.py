@@ -50,23 +50,46 @@ def nlp_structure(problem: Problem, options):
         "constraints": int(S.size_in(4)[0]),
         "jacobian": {"shape": [jac.size1(), jac.size2()], "nnz": int(jac.nnz())},
         "hessian": {"shape": [hess.size1(), hess.size2()], "nnz": int(hess.nnz()),
-                    "stored": "lower triangle" if hess.is_tril() else "full"},
+                    "stored": ("upper triangle" if hess.is_triu() else "lower triangle"
+                               if hess.is_tril() else "full")},
+        "blocks": {"cycle_variables": int(eq.layout.size), "design_variables": list(space.names),
+                   "cycle_equations": int(eq.n_eq)},
     }, jac, hess
 
 
-def spy_figure(jac: ca.Sparsity, hess: ca.Sparsity, title: str = ""):
+def spy_figure(jac: ca.Sparsity, hess: ca.Sparsity, title: str = "", blocks: dict | None = None):
+    """Spy plots of the joint NLP's constraint Jacobian and Lagrangian Hessian, with the
+    variable blocks (the cycle w, the design d) and the row blocks (cycle equations, then the
+    running sum and constraint rows) marked, the design columns named."""
     import matplotlib.pyplot as plt
-    fig, axs = plt.subplots(1, 2, figsize=(10, 5))
-    for ax, sp, name in ((axs[0], jac, "constraint Jacobian"), (axs[1], hess,
-                                                                 "Lagrangian Hessian")):
+    fig, axs = plt.subplots(1, 2, figsize=(12, 5.5))
+    stored = ("upper triangle" if hess.is_triu() else "lower triangle" if hess.is_tril()
+              else "full")
+    for ax, sp, name in ((axs[0], jac, "constraint Jacobian ∂g/∂(w, d)"),
+                         (axs[1], hess, f"Lagrangian Hessian ∇²L, {stored} stored")):
         r, c = sp.get_triplet()
         ax.plot(c, r, ",", color="k")
         ax.set_xlim(-0.5, sp.size2() - 0.5)
         ax.set_ylim(sp.size1() - 0.5, -0.5)
-        ax.set_title(f"{name}: {sp.size1()}×{sp.size2()}, {sp.nnz()} non-zeros", fontsize=9)
-        ax.set_xlabel("variable index")
-        ax.set_ylabel("row index")
-    fig.suptitle(title, fontsize=9)
+        ax.set_title(f"{name}: {sp.size1()}×{sp.size2()}, {sp.nnz()} non-zeros", fontsize=9,
+                     pad=16)
+        ax.set_xlabel("variable index (w: cycle states and scaled velocities | d: design)")
+        ax.set_ylabel("row index" if sp is jac else "variable index")
+        if blocks:
+            nw, names = blocks["cycle_variables"], blocks["design_variables"]
+            ax.axvline(nw - 0.5, color="C0", lw=0.8)
+            if sp is jac:
+                ax.axhline(blocks["cycle_equations"] - 0.5, color="C1", lw=0.8)
+                ax.text(1.01, blocks["cycle_equations"] / 2 / sp.size1(), "cycle\nequations",
+                        transform=ax.transAxes, fontsize=7, color="C1", va="center")
+            else:
+                ax.axhline(nw - 0.5, color="C0", lw=0.8)
+            ax.text(nw / 2 / sp.size2(), 1.01, "w (cycle)", transform=ax.transAxes,
+                    fontsize=7, color="C0", ha="center", va="bottom")
+            ax.text(1.0, 1.01, f"d: {', '.join(names)}" if len(names) <= 4 else
+                    f"d: {len(names)} design values", transform=ax.transAxes, fontsize=7,
+                    color="C0", ha="right", va="bottom")
+    fig.suptitle(title, fontsize=9, y=1.03)
     fig.tight_layout()
     return fig
 

@@ -65,7 +65,9 @@ def plot_snapshots(traj, joints_fn, steps_per_cycle: int, n_snap: int = 12, ax=N
     ax.set_aspect("equal")
     ax.set_xlabel("x − x_body [cm]")
     ax.set_ylabel("y [cm]")
-    ax.set_title("last cycle: power (solid), recovery (dashed)", fontsize=8)
+    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0.0, 1.0))
+    ax.figure.colorbar(sm, ax=ax, label="time in the last cycle t/T [–]", shrink=0.8)
+    ax.set_title("limb poses, last cycle: power stroke solid, recovery dashed", fontsize=8)
     ax.grid(alpha=0.3)
     return ax
 

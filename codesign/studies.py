@@ -147,15 +147,21 @@ def torque_cost(ref: Problem, quick=False) -> StudyOutput:
     fig, axs = _fig(1, 2, figsize=(11, 4.3))
     s1 = axs[0].scatter(ht, hx, c=thetas, cmap="viridis", edgecolors="k", linewidths=0.4)
     fig.colorbar(s1, ax=axs[0], label="θ_low [deg]")
-    s2 = axs[1].scatter(ft, fx, c=ks, cmap="plasma", edgecolors="k", linewidths=0.4)
-    fig.colorbar(s2, ax=axs[1], label="k− [N·cm/rad] (k+ = 700)")
+    from matplotlib.colors import LogNorm
+    s2 = axs[1].scatter(ft, fx, c=ks, cmap="plasma", norm=LogNorm(min(ks), max(ks)),
+                        edgecolors="k", linewidths=0.4)
+    fig.colorbar(s2, ax=axs[1], label="k− [N·cm/rad] (k+ = 700; log scale)")
+    axs[0].plot([1.42], [1.15], "D", mfc="none", mec="C3", ms=9, mew=1.5,
+                label="paper: best hard stop (1.15 at 1.42)")
+    axs[1].plot([1.09], [1.16], "D", mfc="none", mec="C3", ms=9, mew=1.5,
+                label="paper: best flexible, k− = 100 (1.16 at 1.09)")
     for ax, t in zip(axs, ("(a) hard stop, θ_low swept", "(b) flexible, k− swept")):
-        ax.plot([1], [1], "k*", ms=12, label="hard stop θ_low = −45°")
+        ax.plot([1], [1], "k*", ms=12, zorder=1, label="reference: hard stop θ_low = −45°")
         ax.set_xlabel("⟨T²⟩ / ⟨T²⟩_ref [–]")
         ax.set_ylabel("Δx (10 cycles) / Δx_ref [–]")
-        ax.set_title(t, fontsize=9)
+        ax.set_title(t, fontsize=10)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=8, loc="upper right", framealpha=0.9)
     ih, jf = int(np.nanargmax(hx)), int(np.nanargmax(fx))
     # flexible designs reaching the hard stop's best displacement: their least torque
     reach = fx >= hx[ih] - 1e-12
@@ -213,7 +219,7 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
     na, nb = _nets(rows[:len(ks)]), _nets(rows[len(ks):2 * len(ks)])
     rc = rows[2 * len(ks):]
     nc = _nets(rc)
-    fig, axs = _fig(1, 4, figsize=(20, 4.2))
+    fig, axs = _fig(1, 4, figsize=(21, 5.0))
     axs[0].plot(ks, na, "-o", label="no body drag")
     axs[0].plot(ks, nb, "-s", label="F_b = 11 N")
     axs[0].set_xlabel("k− [N·cm/rad] (k+ = 700)")
@@ -224,8 +230,10 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
             axs[1].plot(r["x_t"][0], r["x_t"][1], lw=1, label=f"F_b = {f:g} N")
     axs[1].set_xlabel("time t [s]")
     axs[1].set_ylabel("body position x [cm]")
-    axs[1].set_title("k+ = 700, k− = 100 N·cm/rad", fontsize=9)
-    axs[1].legend(fontsize=7)
+    axs[1].set_title("k+ = 700, k− = 100 N·cm/rad", fontsize=10)
+    axs[1].legend(fontsize=8)
+    axs[0].set_title("Δx against k−", fontsize=10)
+    axs[2].set_title("Δx against body drag (k− = 100)", fontsize=10)
     axs[2].plot(drags, nc, "-o", color="C3")
     axs[2].set_xlabel("body drag F_b [N]")
     axs[2].set_ylabel("net displacement, 10 cycles [cm]")
@@ -250,12 +258,19 @@ def body_drag(ref: Problem, quick=False) -> StudyOutput:
     axs[3].axhline(11.0, color="k", ls="--", lw=1, label="± drag threshold F_b = 11 N")
     axs[3].axhline(-11.0, color="k", ls="--", lw=1)
     ax2 = axs[3].twinx()
-    ax2.plot(tr.t, tr.x, color="C3", lw=1)
+    ax2.plot(tr.t, tr.x, color="C3", lw=1, label="body position x (right axis)")
     ax2.set_ylabel("body position x [cm]", color="C3")
     axs[3].set_xlabel("time t [s]")
     axs[3].set_ylabel("appendage x-force at ẋ = 0 [N]")
-    axs[3].set_title("F_b = 11 N, k− = 100: the body moves only beyond the threshold", fontsize=8)
-    axs[3].legend(fontsize=7, loc="lower left")
+    axs[3].set_title("F_b = 11 N, k− = 100:\nthe body moves only beyond the threshold",
+                     fontsize=10)
+    h1, l1 = axs[3].get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    axs[3].legend(h1 + h2, l1 + l2, fontsize=8, loc="lower left")
+    for ax, lab in zip(axs, "abcd"):
+        t = ax.get_title()
+        ax.set_title("")
+        ax.set_title(f"({lab}) {t}", fontsize=10, loc="left")
     moving = np.abs(tr.v[1:, 0]) > 1.0
     beyond = np.abs(thrust[1:]) > 11.0
     agree = float(np.mean(moving == beyond))
@@ -326,22 +341,43 @@ def drag_depth(ref: Problem, quick=False) -> StudyOutput:
     A = _nets(rows[:n]).reshape(len(depths), len(drags))
     B = _nets(rows[n:]).reshape(len(depths), len(drags))
     D = A - B
-    fig, axs = _fig(1, 3, figsize=(15, 4.2))
-    for ax, Z, t in ((axs[0], A, "optimal (IPOPT joint-wise)"), (axs[1], B, "suboptimal (k− = 100)")):
-        cs = ax.contourf(drags, depths, Z, 14, cmap="viridis")
+    from matplotlib.ticker import MaxNLocator
+    fig, axs = _fig(1, 5, figsize=(25, 4.6))
+    i1 = int(np.argmin(np.abs(depths - 1.0)))            # the reference depth, s = 1
+    axs[0].plot(depths, A[:, 0], "-o", label="optimal (IPOPT joint-wise)")
+    axs[0].plot(depths, B[:, 0], "-s", label="suboptimal (uniform k− = 100)")
+    axs[0].set_xlabel("depth scale s = z/z_ref [–]")
+    axs[0].set_title("(a) Δx against depth, no body drag", fontsize=10, loc="left")
+    axs[1].plot(drags, A[i1], "-o", label="optimal (IPOPT joint-wise)")
+    axs[1].plot(drags, B[i1], "-s", label="suboptimal (uniform k− = 100)")
+    axs[1].set_xlabel("body drag F_b [N]")
+    axs[1].set_title(f"(b) Δx against body drag, s = {depths[i1]:g}", fontsize=10, loc="left")
+    for ax in axs[:2]:
+        ax.set_ylabel("net displacement, 10 cycles [cm]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    levels = MaxNLocator(nbins=12).tick_values(np.nanmin([A, B]), np.nanmax([A, B]))
+    for ax, Z, t in ((axs[2], A, "(c) optimal (IPOPT joint-wise)"),
+                     (axs[3], B, "(d) suboptimal (uniform k− = 100)")):
+        cs = ax.contourf(drags, depths, Z, levels, cmap="viridis")
         fig.colorbar(cs, ax=ax, label="net displacement, 10 cycles [cm]")
-        ax.set_title(t, fontsize=9)
+        ax.set_title(t, fontsize=10, loc="left")
     from matplotlib.colors import TwoSlopeNorm
     lim = float(np.nanmax(np.abs(D))) or 1.0
-    cs = axs[2].contourf(drags, depths, D, np.linspace(-lim, lim, 21), cmap="RdBu_r",
-                         norm=TwoSlopeNorm(0.0, -lim, lim))
-    fig.colorbar(cs, ax=axs[2], label="optimal − suboptimal [cm]")
-    if (D < 0).any() and (D > 0).any():
-        axs[2].contour(drags, depths, D, [0.0], colors="k", linewidths=1.5)
-    axs[2].set_title("difference (blue: suboptimal wins)", fontsize=9)
-    for ax in axs:
+    dlev = MaxNLocator(nbins=10, symmetric=True).tick_values(-lim, lim)
+    cs = axs[4].contourf(drags, depths, D, dlev, cmap="RdBu_r",
+                         norm=TwoSlopeNorm(0.0, dlev[0], dlev[-1]))
+    fig.colorbar(cs, ax=axs[4], label="optimal − suboptimal [cm]")
+    if (D < 0).any():                         # where the suboptimal design wins: hatched, outlined
+        axs[4].contourf(drags, depths, D, [dlev[0] - 1, 0.0], colors="none", hatches=["///"])
+        if (D > 0).any():
+            axs[4].contour(drags, depths, D, [0.0], colors="k", linewidths=1.5)
+    axs[4].set_title(f"(e) difference; hatched: suboptimal wins ({int((D < 0).sum())} of "
+                     f"{D.size} points)", fontsize=10, loc="left")
+    for ax in axs[2:]:
         ax.set_xlabel("body drag F_b [N]")
         ax.set_ylabel("depth scale s = z/z_ref [–]")
+    fig.tight_layout()
     both = bool((D < 0).any() and (D > 0).any())
     md = f"""## drag-depth (paper Fig. 9)
 Optimal design: IPOPT joint-wise optimum at F_b = 0, s = 1 (k+ = {np.round(opt['k_plus'], 1).tolist()},
@@ -391,29 +427,38 @@ def media(ref: Problem, quick=False) -> StudyOutput:
     rows = run_many([ref.replace(**{"design.k_minus": k}) for k in ks] +
                     [vis.replace(**{"design.k_minus": k}) for k in ks], "media sims", cycles=10)
     ng, nv = _nets(rows[:len(ks)]), _nets(rows[len(ks):])
-    fig, axs = _fig(1, 3, figsize=(15, 4.4))
-    for ax, pr, name in ((axs[0], ref, "granular (gRFT)"), (axs[1], vis, "viscous (linear RFT)")):
+    fig, axs = _fig(1, 3, figsize=(17, 5.0))
+    for ax, pr, name in ((axs[0], ref, "(a) granular (gRFT)"),
+                         (axs[1], vis, "(b) viscous (linear RFT)")):
         res = simulate(pr, cycles=2)
         model = stepper(pr).model
         p = params_from_problem(pr)
         tr = res.trajectory
         N = pr.simulation.steps_per_cycle
-        for k in range(N + N // 16, N + N // 2, N // 8):   # the second power stroke
+        T = pr.stroke.period_s
+        for c, k in enumerate(range(N + N // 16, N + N // 2, N // 8)):  # 2nd power stroke
             r, f = (np.asarray(a) for a in model.element_forces(tr.y[k], tr.v[k], tr.phi1[k],
                                                                 (tr.phi1[k] - tr.phi1[k - 1]) /
                                                                 (tr.t[k] - tr.t[k - 1]), p))
             P = np.asarray(model.joints(np.r_[0, tr.q[k]], tr.phi1[k]))
-            ax.plot(P[0], P[1], "k-", lw=1.5)
-            ax.quiver(r[0] - tr.x[k], r[1], f[0], f[1], color="C3", scale=40, width=0.004)
+            ax.plot(P[0], P[1], "-", color=f"C{c}", lw=1.8,
+                    label=f"t = {tr.t[k] - T:.3f} s into cycle 2 ({(tr.t[k] - T) / T:.2f} T)")
+            q = ax.quiver(r[0] - tr.x[k], r[1], f[0], f[1], color="0.35", scale=40,
+                          scale_units="width", width=0.004)
+        ax.quiverkey(q, 0.80, 0.06, 2.0, "2 N/cm", labelpos="E", coordinates="axes")
         ax.set_aspect("equal")
-        ax.set_title(f"{name}: force per length along the appendage (power stroke)", fontsize=8)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
+        ax.set_title(f"{name}:\nforce per length along the limb, power stroke", fontsize=10,
+                     loc="left")
         ax.set_xlabel("x − x_body [cm]")
         ax.set_ylabel("y [cm]")
     axs[2].plot(ks, ng, "-o", label="granular")
     axs[2].plot(ks, nv, "-s", label="viscous")
     axs[2].set_xlabel("k− [N·cm/rad] (k+ = 700)")
     axs[2].set_ylabel("net displacement, 10 cycles [cm]")
+    axs[2].set_title("(c) Δx against k− in each medium", fontsize=10, loc="left")
     axs[2].legend()
+    fig.tight_layout()
     axs[2].grid(alpha=0.3)
     ig, iv = int(np.nanargmax(ng)), int(np.nanargmax(nv))
     rg, rv = _speed_ratio(ref), _speed_ratio(vis)
@@ -456,8 +501,10 @@ def joint_wise(ref: Problem, quick=False) -> StudyOutput:
         de = evolutionary_baseline(pr, opts.free, generations=3 if quick else 200,
                                    population=8 if quick else None, seed=0)
         sols[label], des[label] = sol, de
-        h = sol.history.get("obj", [])
-        axs[0].plot(range(len(h)), -np.asarray(h) / np.abs(h[0]) if h else [], label=f"IPOPT {label}")
+        h = np.asarray(sol.history.get("obj", []), float)
+        # the objective is −Δx·s with s = 1 / max(|Δx of the start|, 0.1 cm): back to cm/cycle
+        scale = max(abs(sol.warm_start.F0[0]), 0.1) if sol.warm_start is not None else np.nan
+        axs[0].plot(range(len(h)), -h * scale, "-o", ms=3, label=f"IPOPT {label}")
         axs[1].plot([x[0] for x in de.history], [x[1] for x in de.history], label=f"DE {label}")
         out_rows.append([label, "IPOPT", sol.status, sol.verified, sol.cycle_displacement_cm,
                          sol.iterations["total"], sol.wall_time_s,
@@ -465,10 +512,16 @@ def joint_wise(ref: Problem, quick=False) -> StudyOutput:
                          " ".join(f"{v:.1f}" for v in sol.design_full["k_minus"])])
         out_rows.append([label, "DE", de.message, "", de.third_cycle_displacement_cm, de.nfev,
                          de.wall_time_s, "", " ".join(f"{k}={v:.1f}" for k, v in de.design.items())])
-    axs[0].set_xlabel("IPOPT iteration (feasible-path phase)")
-    axs[0].set_ylabel("objective (Δx, scaled by the start) [–]")
+    axs[0].set_xlabel("IPOPT iteration (feasible-path phase, best start)")
+    axs[0].set_ylabel("limit-cycle displacement Δx [cm/cycle]")
+    axs[0].set_title("(a) IPOPT: the limit cycle's Δx per cycle", fontsize=10, loc="left")
     axs[1].set_xlabel("generation")
     axs[1].set_ylabel("best third-cycle displacement [cm]")
+    axs[1].set_title("(b) DE: the third cycle from the straight start\n(a transient for "
+                     "symmetric springs; not the limit cycle)", fontsize=10, loc="left")
+    from matplotlib.ticker import MaxNLocator
+    for ax in axs[:2]:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     a = sols["asymmetric (8)"]
     j = np.arange(2, 2 + len(a.design_full["k_minus"]))
     axs[2].bar(j - 0.2, a.design_full["k_minus"], 0.4, label="k− IPOPT")
@@ -476,6 +529,9 @@ def joint_wise(ref: Problem, quick=False) -> StudyOutput:
     axs[2].plot(j - 0.2, PAPER_K_MINUS, "k_", ms=18, mew=2, label="paper k− (GA)")
     axs[2].set_xlabel("passive joint (proximal → distal)")
     axs[2].set_ylabel("stiffness [N·cm/rad]")
+    axs[2].set_title("(c) the 8-variable IPOPT optimum against the paper's GA design",
+                     fontsize=10, loc="left")
+    axs[2].set_xticks(j)
     for ax in axs:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
