@@ -82,6 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_problem_args(s)
     s.add_argument("--halving", action="store_true",
                    help="also run with half the step and report the change of the figures")
+    s.add_argument("--animate", action="store_true",
+                   help="also write simulate.gif: the limb over the last cycles")
     w = _p("sweep", help="one-parameter sweep of the simulator, over all cores")
     _add_problem_args(w)
     w.add_argument("--param", required=True, help="dotted field to sweep, e.g. design.k_minus")
@@ -104,6 +106,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with min_torque_cost: displacement per cycle >= this [cm]")
     o.add_argument("--multistart", type=int, default=None,
                    help="extra seeded starting designs (Latin hypercube)")
+    o.add_argument("--animate", action="store_true",
+                   help="also write solve.gif: the limb over the optimised cycle")
     _add_scheduler(o)
     i = _p("inspect", help="list the model's CasADi functions, the NLP's sparsity")
     _add_problem_args(i)
@@ -176,7 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
 # the arguments already inside the problem or the options, or that do not change a result
 _NOT_SETTINGS = {"command", "problem", "overrides", "free", "objective", "budget",
                  "min_displacement", "multistart", "out", "json", "no_plot", "workers",
-                 "scheduler", "grid"}
+                 "scheduler", "grid", "animate"}
 
 
 def _out_dir(args, problem, command: str) -> Path:
@@ -204,7 +208,7 @@ def cmd_simulate(args) -> int:
     check_simulation(problem, written=True, halving=args.halving)
     res = simulate(problem, halving=args.halving)
     out = _out_dir(args, problem, "simulate")
-    res.save(out, plot=not args.no_plot)
+    res.save(out, plot=not args.no_plot, animate=args.animate)
     summary = res.summary()
     if res.halving and res.halving.get("warning"):
         print(f"codesign: warning: {res.halving['warning']}", file=sys.stderr)
@@ -335,7 +339,7 @@ def cmd_solve(args) -> int:
     with _executor(args) as ex:
         sol = solve(problem, options, warm_start=warm, progress=progress, executor=ex)
     out = _out_dir(args, problem, "solve")
-    sol.save(out, plot=not args.no_plot)
+    sol.save(out, plot=not args.no_plot, animate=args.animate)
     summary = sol.summary()
     if args.json:
         print(results.to_json(summary), end="")
@@ -563,14 +567,31 @@ def cmd_baseline(args) -> int:
                "wall_time_s": res.wall_time_s, "message": res.message,
                "provenance": results.provenance()}
     out = _out_dir(args, problem, "baseline")
+    # IPOPT from DE's best design (one start): the local optimum next to what DE found
+    from .nlp import solve
+    print("[baseline] IPOPT from the best design found (one start)", file=sys.stderr,
+          flush=True)
+    polish = solve(best, options.replace(multistart=0))
+    summary["ipopt_from_best"] = {"status": polish.status, "success": polish.success,
+                                  "verified": polish.verified, "design": polish.design,
+                                  "cycle_displacement_cm": polish.cycle_displacement_cm}
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4))
+    from matplotlib.ticker import MaxNLocator
+    fig, ax = plt.subplots(figsize=(7, 4.2))
     g = [h[0] for h in res.history]
-    ax.plot(g, [h[1] for h in res.history], "-", color="C3")
+    ax.plot(g, [h[1] for h in res.history], "-", color="C3",
+            label="DE: best third-cycle Δx (its fitness)")
+    ax.axhline(lc.cycle_displacement_cm, color="C3", ls=":",
+               label=f"DE's best design on the limit cycle: {lc.cycle_displacement_cm:.3f} cm")
+    ax.axhline(polish.cycle_displacement_cm, color="C0", ls="--",
+               label=f"IPOPT from DE's best (limit cycle): {polish.cycle_displacement_cm:.3f} cm"
+                     f"{'' if polish.success else ' — NOT verified: ' + polish.status}")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("generation")
-    ax.set_ylabel("best third-cycle displacement [cm]")
+    ax.set_ylabel("displacement [cm per cycle]")
     ax.set_title(f"differential evolution, population {res.population}, seed {args.seed}",
                  fontsize=9)
+    ax.legend(fontsize=8, loc="lower right")
     ax.grid(alpha=0.3)
     results.write_bundle(out, {
         "problem.yaml": results.bundle_yaml(problem, options),
@@ -586,6 +607,8 @@ def cmd_baseline(args) -> int:
               f"{lc.cycle_displacement_cm:.4f} cm/cycle")
         for k, v in res.design.items():
             print(f"  {k:>14} = {v:10.4f}")
+        print(f"IPOPT from that design (one start): {polish.cycle_displacement_cm:.4f} cm/cycle "
+              f"({polish.status}, verified = {polish.verified})")
         print(f"written to {out}/")
     return 0
 

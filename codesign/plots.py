@@ -185,3 +185,51 @@ def solution_figure(sol, title: str = ""):
                  f"{sol.torque_cost_N2cm2:.5g} N²·cm²  [{state}]", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def animation_gif(traj, problem, steps_per_cycle: int, *, cycles: int = 1, frames: int = 60,
+                  fps: int = 20, title: str = "") -> bytes:
+    """A GIF of the limb over the last ``cycles`` cycles of ``traj`` in the world frame (the
+    body moves), through matplotlib's Pillow writer; ``frames`` frames per cycle. Returns the
+    file's bytes."""
+    import tempfile
+    from pathlib import Path
+
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    joints = _joints_fn(problem)
+    K = len(traj.t) - 1
+    start = max(0, K - cycles * steps_per_cycle)
+    idx = np.linspace(start, K, frames * cycles, endpoint=False).astype(int)
+    P = [np.asarray(joints(np.r_[0.0, traj.q[k]], traj.phi1[k])) for k in idx]
+    xs = [traj.x[k] for k in idx]
+    allx = np.concatenate([p[0] + x for p, x in zip(P, xs)])
+    ally = np.concatenate([p[1] for p in P])
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.set_xlim(allx.min() - 1, allx.max() + 1)
+    ax.set_ylim(min(ally.min(), 0) - 1, ally.max() + 1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [cm] (world frame)")
+    ax.set_ylabel("y [cm]")
+    ax.grid(alpha=0.3)
+    line, = ax.plot([], [], "-o", color="C0", ms=3, lw=2)
+    body, = ax.plot([], [], "ks", ms=8)
+    trail, = ax.plot([], [], "-", color="0.6", lw=1)
+    label = ax.text(0.02, 0.95, "", transform=ax.transAxes, va="top", fontsize=8)
+    ax.set_title(title, fontsize=9)
+    T = problem.stroke.period_s
+
+    def draw(j):
+        p, x = P[j], xs[j]
+        line.set_data(p[0] + x, p[1])
+        body.set_data([x], [0.0])
+        trail.set_data(xs[:j + 1], np.zeros(j + 1))
+        t = traj.t[idx[j]]
+        label.set_text(f"t = {t:.3f} s ({(t % T) / T:.2f} T), x_body = {x:.2f} cm")
+        return line, body, trail, label
+    anim = FuncAnimation(fig, draw, frames=len(idx), blit=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / "limb.gif"
+        anim.save(f, writer=PillowWriter(fps=fps))
+        data = f.read_bytes()
+    plt.close(fig)
+    return data

@@ -311,17 +311,22 @@ def bundle_yaml(problem, options=None) -> str:
     return yaml.safe_dump(d, sort_keys=False, allow_unicode=True)
 
 
-def save_simulation(res, out_dir, plot: bool = True) -> Path:
+def save_simulation(res, out_dir, plot: bool = True, animate: bool = False) -> Path:
     files = {"problem.yaml": bundle_yaml(res.problem), "summary.json": to_json(res.summary()),
              "trajectory.csv": trajectory_csv(res.trajectory)}
     if plot:
         from . import plots
         files["simulate.png"] = figure_png(plots.simulation_figure(res, title=res.problem.name))
+    if animate and res.success:
+        from . import plots
+        files["simulate.gif"] = plots.animation_gif(
+            res.trajectory, res.problem, res.steps_per_cycle, cycles=min(2, res.cycles),
+            frames=40, title=f"{res.problem.name}: the last {min(2, res.cycles)} of {res.cycles} cycles")
     write_bundle(out_dir, files)
     return Path(out_dir)
 
 
-def save_solution(sol, out_dir, plot: bool = True) -> Path:
+def save_solution(sol, out_dir, plot: bool = True, animate: bool = False) -> Path:
     files = {"problem.yaml": bundle_yaml(sol.problem, sol.options),
              "solution.json": to_json(sol.summary())}
     if sol.warm_start is not None:
@@ -330,6 +335,11 @@ def save_solution(sol, out_dir, plot: bool = True) -> Path:
         if plot:
             from . import plots
             files["solve.png"] = figure_png(plots.solution_figure(sol, title=sol.problem.name))
+        if animate:
+            from . import plots
+            files["solve.gif"] = plots.animation_gif(
+                sol.trajectory, sol.problem, sol.steps_per_cycle, cycles=1,
+                title=f"{sol.problem.name}: the co-designed periodic cycle ({sol.status})")
     write_bundle(out_dir, files)
     return Path(out_dir)
 

@@ -113,10 +113,11 @@ class SimulationResult:
         out["provenance"] = self.provenance
         return out
 
-    def save(self, out_dir, plot: bool = True):
-        """Write the bundle (problem.yaml, summary.json, trajectory.csv, simulate.png)."""
+    def save(self, out_dir, plot: bool = True, animate: bool = False):
+        """Write the bundle (problem.yaml, summary.json, trajectory.csv, simulate.png, and with
+        ``animate`` simulate.gif: the limb over the last cycles)."""
         from . import results
-        return results.save_simulation(self, out_dir, plot=plot)
+        return results.save_simulation(self, out_dir, plot=plot, animate=animate)
 
 
 def stepper(problem: Problem, cache=None) -> Stepper:

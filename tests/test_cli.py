@@ -129,3 +129,13 @@ def test_out_on_a_foreign_folder_or_a_file_is_refused(tmp_path, capsys):
     rc = main(["simulate", REF, "--set", "simulation.cycles=1", "--out", str(a_file)])
     assert rc == 2 and "is not a folder" in capsys.readouterr().err
     assert a_file.read_text() == "x"
+
+
+def test_animate_writes_a_gif_of_the_limb(tmp_path, capsys):
+    from PIL import Image
+    out = tmp_path / "a"
+    assert main(["simulate", REF, "--set", "simulation.cycles=2", "--set",
+                 "simulation.steps_per_cycle=40", "--no-plot", "--animate", "--out",
+                 str(out)]) == 0
+    with Image.open(out / "simulate.gif") as im:
+        assert im.n_frames == 80 and im.size[0] > 300

@@ -160,7 +160,8 @@ class CycleSolution:
             "provenance": self.provenance,
         }
 
-    def save(self, out_dir, plot: bool = True) -> Path:
-        """Write the bundle (problem.yaml, solution.json, solution.npz, cycle.csv, solve.png)."""
+    def save(self, out_dir, plot: bool = True, animate: bool = False) -> Path:
+        """Write the bundle (problem.yaml, solution.json, solution.npz, cycle.csv, solve.png,
+        and with ``animate`` solve.gif: the limb over the optimised cycle)."""
         from .. import results
-        return results.save_solution(self, out_dir, plot=plot)
+        return results.save_solution(self, out_dir, plot=plot, animate=animate)
