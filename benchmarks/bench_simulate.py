@@ -7,12 +7,18 @@ rootfinder once per step; the project's simulator runs blocks of steps as one co
 
     python benchmarks/bench_simulate.py [--repeats 5]
 
-Prints the median wall time of each, their ratio, and the figures both computed.
+Prints the median wall time of each, their ratio, and the figures both computed. Then, as whole
+processes (what a script calling the command pays: interpreter start, imports, the run, the
+files): ``codesign simulate --json --no-plot`` against ``python bench_simulate.py --loop-only``
+(the same loop in a process of its own), median of the repeats; goal ≤ 0.5.
 """
 from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -46,13 +52,38 @@ def baseline(problem, model, p, N=400, C=10, tol=None):
     return y[0], float(np.mean(T2)), bad
 
 
+OVERRIDES = ["design.k_plus=700", "design.k_minus=100", "simulation.cycles=10",
+             "simulation.steps_per_cycle=400"]
+
+
+def _process(argv) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(argv, check=True, capture_output=True, cwd=ROOT)
+    return time.perf_counter() - t0
+
+
+def whole_processes(repeats: int) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        cli = [sys.executable, "-m", "codesign", "simulate", "problems/reference.yaml", "--json",
+               "--no-plot", "--out", f"{tmp}/run"] + sum((["--set", o] for o in OVERRIDES), [])
+        loop = [sys.executable, str(Path(__file__).resolve()), "--loop-only"]
+        _process(cli)                          # compile cache warm
+        tc = statistics.median(_process(cli) for _ in range(repeats))
+        tl = statistics.median(_process(loop) for _ in range(repeats))
+    print(f"whole process, median of {repeats}: `codesign simulate --json --no-plot` {tc:.3f} s, "
+          f"plain rootfinder loop {tl:.3f} s: ratio {tc / tl:.2f} (goal <= 0.5)")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--loop-only", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
-    problem = load_problem(ROOT / "problems" / "reference.yaml",
-                           ["design.k_plus=700", "design.k_minus=100", "simulation.cycles=10",
-                            "simulation.steps_per_cycle=400"])
+    problem = load_problem(ROOT / "problems" / "reference.yaml", OVERRIDES)
+    if args.loop_only:
+        st = stepper(problem)
+        baseline(problem, st.model, params_from_problem(problem))
+        return
     t0 = time.perf_counter()
     st = stepper(problem)
     build = time.perf_counter() - t0
@@ -77,6 +108,7 @@ def main():
           f"rel. diff {abs(res.torque_cost_N2cm2 - bT2) / bT2:.1e}")
     print(f"steps above tolerance: codesign {res.unrecovered_steps} "
           f"(recovered {len(res.recovered_steps)}), loop {bad}")
+    whole_processes(args.repeats)
 
 
 if __name__ == "__main__":
