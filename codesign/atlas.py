@@ -13,6 +13,9 @@ Warm starts, deterministically
     tree depends on the grid alone). A point is solved as soon as its parent is done, from the
     parent's solution (its design, cycle and multipliers, :class:`~codesign.nlp.WarmStart`; the
     nearest verified ancestor if the parent failed) and from the fixed designs as further starts.
+    If that solve fails or is not verified, the point is solved again cold (its own design, the
+    fixed designs and the options' multistart), and the cold answer kept if it is verified
+    (``retried_cold`` in the row says so).
     Because the tree, not the order in which tasks finish, decides every warm start, the table is
     the same to round-off on one process, on local processes and on a Dask cluster.
 
@@ -148,8 +151,18 @@ def solve_point(task, executor=None) -> dict:
         in_space[name] = bool(np.array_equal(
             params_from_problem(problem.replace(**space.overrides(d))), params_from_problem(fx)))
     warm = WarmStart.from_npz(warm_npz) if warm_npz is not None else None
-    sol = solve(problem, options, warm_start=warm, starts=starts,
-                executor=executor or SerialExecutor())
+    ex = executor or SerialExecutor()
+    sol = solve(problem, options, warm_start=warm, starts=starts, executor=ex)
+    retried = None
+    if warm is not None and not (sol.success and sol.verified):
+        # the neighbour's solution did not carry over (its cycle does not solve here, or the
+        # solve stopped unverified): solve this point cold, from its own design, the fixed
+        # designs and the options' multistart, and keep the cold answer if it is verified
+        cold = solve(problem, options, starts=starts, executor=ex)
+        retried = f"warm start from {_key(warm_from)} gave {sol.status} (verified = " \
+                  f"{sol.verified}); solved cold: {cold.status} (verified = {cold.verified})"
+        if cold.success and cold.verified:
+            sol, warm_from = cold, None
     fixed_rows = {}
     for name, over in fixed.items():
         try:
@@ -167,7 +180,8 @@ def solve_point(task, executor=None) -> dict:
            "design_full": sol.design_full, "cycle_displacement_cm": sol.cycle_displacement_cm,
            "torque_cost_N2cm2": sol.torque_cost_N2cm2, "warm_from": warm_from,
            "iterations": sol.iterations.get("total") if isinstance(sol.iterations, dict)
-           else sol.iterations, "fixed": fixed_rows, "wall_time_s": time.perf_counter() - t0}
+           else sol.iterations, "fixed": fixed_rows, "retried_cold": retried,
+           "wall_time_s": time.perf_counter() - t0}
     npz = sol.warm_start.to_npz() if (sol.success and sol.warm_start is not None) else None
     return {"row": row, "npz": npz}
 
@@ -202,8 +216,8 @@ class AtlasResult:
                 Z[idx] = r["fixed"].get(fixed, {}).get(key, np.nan)
             elif key in r["design"]:
                 Z[idx] = r["design"][key]
-            else:
-                Z[idx] = r[key]
+            elif key in r and isinstance(r[key], (int, float)):
+                Z[idx] = r[key]                # a failed point has no design: NaN there
         return Z
 
     def table(self) -> tuple[list, list]:
@@ -255,11 +269,23 @@ def _stored(folder: Path | None) -> dict:
         f = d / "point.json"
         if d.name.startswith(".") or not f.is_file():
             continue
-        row = json.loads(f.read_text())
+        row = _nan_for_none(json.loads(f.read_text()))
         npz = (d / "solution.npz").read_bytes() if (d / "solution.npz").is_file() else None
         row["warm_from"] = tuple(row["warm_from"]) if row["warm_from"] else None
         out[tuple(row["index"])] = (row, npz)
     return out
+
+
+def _nan_for_none(row: dict) -> dict:
+    """JSON has no NaN (it is written as null): the figures of a failed point back as NaN."""
+    for k in ("cycle_displacement_cm", "torque_cost_N2cm2"):
+        if row.get(k) is None:
+            row[k] = math.nan
+    for f in row.get("fixed", {}).values():
+        for k in ("cycle_displacement_cm", "torque_cost_N2cm2"):
+            if f.get(k) is None:
+                f[k] = math.nan
+    return row
 
 
 def _store(folder: Path | None, idx, out: dict) -> None:
@@ -335,18 +361,26 @@ def atlas(problem: Problem, options, axes, *, fixed: dict | None = None, executo
     return AtlasResult(problem, options, axes, rows, fixed, computed, time.perf_counter() - t0)
 
 
+def _label(field: str) -> str:
+    from .problem import unit_of
+    u = unit_of(field)
+    return f"{field} [{u}]" if u else f"{field} [–]"
+
+
 def atlas_figure(res: AtlasResult):
-    """Maps over the first two axes (a line plot for one axis): the optimal Δx, each optimal
-    design value, and the gain over each fixed design; failed or unverified points crossed."""
+    """Maps over the first two axes (first axis across, second up; a line plot for one axis):
+    the optimal Δx, each optimal design value, and the gain over each fixed design (blue: the
+    co-designed optimum ahead); failed or unverified points crossed and left blank."""
     import matplotlib.pyplot as plt
     names = sorted({n for r in res.rows.values() for n in r["design"]})
     panels = ([("cycle_displacement_cm", None, "optimal Δx [cm/cycle]", "viridis")] +
               [(n, None, f"optimal {n} [N·cm/rad]" if n.startswith("k_") else f"optimal {n}",
                 "cividis") for n in names] +
-              [("gain", f, f"gain over {f} [cm/cycle]", "RdBu") for f in res.fixed])
+              [("gain", f, f"gain over {f} [cm/cycle]\n(blue: co-design ahead)", "RdBu")
+               for f in res.fixed])
     ncol = min(4, len(panels))
     nrow = -(-len(panels) // ncol)
-    fig, axs = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.6 * nrow), squeeze=False)
+    fig, axs = plt.subplots(nrow, ncol, figsize=(4.4 * ncol, 3.8 * nrow), squeeze=False)
     bad = np.array([not res.ok(i) for i in sorted(res.rows)]).reshape(res.shape)
     ax0, ax1 = res.axes[0], res.axes[1] if len(res.axes) > 1 else None
     for ax, (key, fx, title, cmap) in zip(axs.flat, panels):
@@ -357,28 +391,27 @@ def atlas_figure(res: AtlasResult):
         if ax1 is None:
             ax.plot(ax0.values, Z, "o-")
             ax.plot(np.asarray(ax0.values)[bad], Z[bad], "rx", ms=10)
-            ax.set_xlabel(ax0.field)
+            ax.set_xlabel(_label(ax0.field))
         else:
             Z2 = Z if Z.ndim == 2 else Z.reshape(res.shape[0], res.shape[1], -1)[:, :, 0]
+            b2 = bad if bad.ndim == 2 else bad.reshape(res.shape[0], res.shape[1], -1)[:, :, 0]
             kw = {}
             if key == "gain":
                 m = np.nanmax(np.abs(Z2)) if np.isfinite(Z2).any() else 1.0
                 kw = dict(vmin=-m, vmax=m)
-            im = ax.pcolormesh(ax1.values, ax0.values, Z2, cmap=cmap, shading="nearest", **kw)
+            im = ax.pcolormesh(ax0.values, ax1.values, Z2.T, cmap=cmap, shading="nearest", **kw)
             fig.colorbar(im, ax=ax)
-            b2 = bad if bad.ndim == 2 else bad.reshape(res.shape[0], res.shape[1], -1).any(-1)
-            yy, xx = np.nonzero(b2)
-            ax.plot(np.asarray(ax1.values)[xx], np.asarray(ax0.values)[yy], "kx", ms=9,
-                    label="failed / unverified")
-            ax.set_xlabel(ax1.field)
-            ax.set_ylabel(ax0.field)
+            xi, yi = np.nonzero(b2)
+            ax.plot(np.asarray(ax0.values)[xi], np.asarray(ax1.values)[yi], "kx", ms=9)
+            ax.set_xlabel(_label(ax0.field))
+            ax.set_ylabel(_label(ax1.field))
         ax.set_title(title, fontsize=9)
     for ax in list(axs.flat)[len(panels):]:
         ax.set_visible(False)
     extra = f"; maps at the first value of {', '.join(a.field for a in res.axes[2:])}" \
         if len(res.axes) > 2 else ""
     fig.suptitle(f"{res.problem.name}: co-design atlas, free {', '.join(res.options.free)} "
-                 f"({bad.sum()} of {bad.size} points failed or unverified, marked ×){extra}",
+                 f"({bad.sum()} of {bad.size} points failed or unverified: marked ×){extra}",
                  fontsize=10)
     fig.tight_layout()
     return fig
@@ -412,17 +445,22 @@ def atlas_markdown(res: AtlasResult, command: str = "") -> str:
                          f"| {g.max():.3f} |")
     for name in res.fixed:
         fx = res.grid("cycle_displacement_cm", fixed=name)
-        g = (dx - fx)[okm & np.isfinite(fx)]
+        G = np.where(okm & np.isfinite(fx), dx - fx, np.nan)
+        g = G[np.isfinite(G)]
         inside = all(r["fixed"].get(name, {}).get("in_design_space") for r in res.rows.values())
         if g.size:
-            lines.append("")
-            lines.append(f"{name}: the co-designed optimum is ahead at {int((g > 1e-4).sum())} "
-                         f"of {g.size} points, level (within 1e-4 cm) at "
-                         f"{int((abs(g) <= 1e-4).sum())}, behind at {int((g < -1e-4).sum())}"
-                         + ("" if inside else " (this design is outside the design space)")
-                         + "; best gain "
-                         f"{g.max():.3f} cm/cycle ({100 * g.max() / max(np.nanmax(fx), 1e-12):.0f} % of "
-                         f"its best Δx).")
+            at = np.unravel_index(int(np.nanargmax(G)), G.shape)
+            where = ", ".join(f"{a.field} = {a.values[i]:g}" for a, i in zip(res.axes, at))
+            lines += ["", f"{name}: the co-designed optimum is ahead at {int((g > 1e-4).sum())} "
+                          f"of {g.size} verified points, level (within 1e-4 cm) at "
+                          f"{int((abs(g) <= 1e-4).sum())}, behind at {int((g < -1e-4).sum())}"
+                          + ("" if inside else " (this design is outside the design space)")
+                          + f"; the largest gain, {G[at]:.3f} cm/cycle, is at {where} "
+                            f"({dx[at]:.3f} against {fx[at]:.3f} cm/cycle)."]
+    retried = [r for r in res.rows.values() if r.get("retried_cold")]
+    if retried:
+        lines += ["", f"{len(retried)} points were solved again cold after their warm start "
+                      f"failed or was not verified."]
     return "\n".join(lines) + "\n"
 
 
@@ -438,7 +476,7 @@ def load_atlas(folder: str | Path) -> AtlasResult:
     keys = {a.field for a in axes}
     rows = {}
     for pt in s["points"]:
-        row = {k: v for k, v in pt.items() if k not in keys}
+        row = _nan_for_none({k: v for k, v in pt.items() if k not in keys})
         row["warm_from"] = tuple(row["warm_from"]) if row.get("warm_from") else None
         rows[tuple(pt["index"])] = row
     return AtlasResult(problem, options, axes, rows, s["fixed_designs"],

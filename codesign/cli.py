@@ -467,10 +467,11 @@ def cmd_fronts(args) -> int:
               "ok" if p.success and p.converged else p.message, p.success and p.converged,
               "", "simulation", p.theta_low_deg] + [""] * len(names) for p in fam.hard_stop]
     out = _out_dir(args, problem, "fronts")
-    results.write_bundle(out, {"problem.yaml": results.bundle_yaml(problem, options),
-                               "fronts.json": results.to_json(summary),
-                               "fronts.csv": results.to_csv(header, rows),
-                               "fronts.png": results.figure_png(families_figure(fam))})
+    files = {"problem.yaml": results.bundle_yaml(problem, options),
+             "fronts.json": results.to_json(summary), "fronts.csv": results.to_csv(header, rows)}
+    if not args.no_plot:
+        files["fronts.png"] = results.figure_png(families_figure(fam))
+    results.write_bundle(out, files)
     if args.json:
         print(results.to_json(summary), end="")
     else:
@@ -593,12 +594,16 @@ def cmd_baseline(args) -> int:
                  fontsize=9)
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(alpha=0.3)
-    results.write_bundle(out, {
-        "problem.yaml": results.bundle_yaml(problem, options),
-        "baseline.json": results.to_json(summary),
-        "history.csv": results.to_csv(["generation", "best_third_cycle_displacement_cm",
-                                       "wall_time_s"], res.history),
-        "history.png": results.figure_png(fig)})
+    files = {"problem.yaml": results.bundle_yaml(problem, options),
+             "baseline.json": results.to_json(summary),
+             "history.csv": results.to_csv(["generation", "best_third_cycle_displacement_cm",
+                                            "wall_time_s"], res.history)}
+    if not args.no_plot:
+        files["history.png"] = results.figure_png(fig)
+    else:
+        import matplotlib.pyplot as plt
+        plt.close(fig)
+    results.write_bundle(out, files)
     if args.json:
         print(results.to_json(summary), end="")
     else:

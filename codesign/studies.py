@@ -489,6 +489,7 @@ def joint_wise(ref: Problem, quick=False) -> StudyOutput:
     from .baselines import evolutionary_baseline
     from .fronts import family_problem
     from .nlp import solve
+    from .nlp.design import DesignSpace
     from .plots import PAPER_K_MINUS
     out_rows, sols, des = [], {}, {}
     fig, axs = _fig(1, 3, figsize=(15, 4.3))
@@ -506,12 +507,14 @@ def joint_wise(ref: Problem, quick=False) -> StudyOutput:
         scale = max(abs(sol.warm_start.F0[0]), 0.1) if sol.warm_start is not None else np.nan
         axs[0].plot(range(len(h)), -h * scale, "-o", ms=3, label=f"IPOPT {label}")
         axs[1].plot([x[0] for x in de.history], [x[1] for x in de.history], label=f"DE {label}")
-        out_rows.append([label, "IPOPT", sol.status, sol.verified, sol.cycle_displacement_cm,
-                         sol.iterations["total"], sol.wall_time_s,
-                         " ".join(f"{v:.1f}" for v in sol.design_full["k_plus"]),
-                         " ".join(f"{v:.1f}" for v in sol.design_full["k_minus"])])
-        out_rows.append([label, "DE", de.message, "", de.third_cycle_displacement_cm, de.nfev,
-                         de.wall_time_s, "", " ".join(f"{k}={v:.1f}" for k, v in de.design.items())])
+        de_full = pr.replace(**DesignSpace.from_problem(pr, opts).overrides(de.d))
+        out_rows.append([label, "IPOPT", sol.status, sol.verified, "limit cycle",
+                         sol.cycle_displacement_cm, sol.iterations["total"], sol.wall_time_s]
+                        + list(sol.design_full["k_plus"]) + list(sol.design_full["k_minus"]))
+        out_rows.append([label, "DE", de.message, "", "third cycle",
+                         de.third_cycle_displacement_cm, de.nfev, de.wall_time_s]
+                        + list(de_full.joint_values("k_plus"))
+                        + list(de_full.joint_values("k_minus")))
     axs[0].set_xlabel("IPOPT iteration (feasible-path phase, best start)")
     axs[0].set_ylabel("limit-cycle displacement Δx [cm/cycle]")
     axs[0].set_title("(a) IPOPT: the limit cycle's Δx per cycle", fontsize=10, loc="left")
@@ -558,9 +561,11 @@ Baseline (differential evolution, paper's budget{' reduced for --quick' if quick
 best third-cycle displacement {des['asymmetric (8)'].third_cycle_displacement_cm:.3f} cm after
 {des['asymmetric (8)'].nfev} simulations, {des['asymmetric (8)'].wall_time_s:.0f} s.
 """ + _quick_line("joint-wise", quick)
-    csv = results.to_csv(["family", "method", "status", "verified", "displacement_cm",
-                          "iterations_or_nfev", "wall_time_s", "k_plus", "k_minus_or_design"],
-                         out_rows)
+    nj = len(a.design_full["k_plus"])
+    csv = results.to_csv(["family", "method", "status", "verified", "displacement_measure",
+                          "displacement_cm", "iterations_or_nfev", "wall_time_s"]
+                         + [f"k_plus[{i}]_Ncm_rad" for i in range(nj)]
+                         + [f"k_minus[{i}]_Ncm_rad" for i in range(nj)], out_rows)
     return StudyOutput("joint-wise", {"joint_wise.csv": csv,
                                       "joint_wise.png": results.figure_png(fig)},
                        {"asymmetric": a.summary(), "symmetric": sols["symmetric (4)"].summary()},
