@@ -11,7 +11,9 @@ Schema (every key is required unless marked optional; unknown keys are errors)::
 
     name: str
     mechanism: {links: int >= 2, link_length_cm: > 0, plate_height_cm: > 0}
-    stroke:    {period_s: > 0, amplitude_deg: (0, 360]}
+    stroke:    {period_s: > 0, amplitude_deg: (0, 360], optional: shape: triangle | spline,
+                power_fraction: [0.05, 0.95], knots_deg: list of 4..64 [deg] (spline),
+                range_deg: [lo, hi], max_rate_deg_s: > 0, max_torque_Ncm: > 0}
     design:    {spring: asymmetric | symmetric | hard_stop,
                 k_plus, k_minus: number or list per passive joint [N·cm/rad], >= 0,
                 theta_low_deg: number or list per passive joint [deg], in [-180, 0],
@@ -39,11 +41,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+import numpy as np
+
 import yaml
 
 from .model.media import LAWS
 from .model.springs import SPRINGS
-from .validate import Number, ProblemError, build, fmt, integer, load_yaml, lookup, number, per_joint
+from .validate import (Number, ProblemError, build, choice, fmt, integer, load_yaml, lookup,
+                       number, per_joint)
 
 __all__ = ["Problem", "ProblemError", "load_problem", "problem_from_dict", "read_problem_file",
            "split_overrides", "parse_override", "unit_of"]
@@ -83,13 +88,82 @@ class Mechanism:
 
 @dataclass(frozen=True)
 class Stroke:
-    """Triangle-wave stroke of link 1's absolute angle: 0 → amplitude → 0 in one period [s]."""
+    """The actuated joint's stroke: link 1's absolute angle over one period [s]
+    (:mod:`codesign.model.stroke`).
+
+    shape : ``triangle`` (0 → amplitude_deg → 0, the power stroke taking ``power_fraction`` of
+        the period) or ``spline`` (the periodic cubic spline through ``knots_deg``, K ≥ 4 values
+        at equally spaced phases j/K).
+    range_deg : [lo, hi] the angles the body allows [deg]; max_rate_deg_s : the motor's speed
+        limit [deg/s] (default twice the paper's triangle speed, 2 × 2·180°/T); max_torque_Ncm :
+        optional torque limit [N·cm]. The range and the rate hold at every grid point of the
+        cycle (checked on the simulation grid and, for a spline, on 2048 phases).
+    """
     period_s: float
     amplitude_deg: float = 180.0
+    shape: str = "triangle"
+    power_fraction: float = 0.5
+    knots_deg: tuple | None = None
+    range_deg: tuple = (0.0, 180.0)
+    max_rate_deg_s: float | None = None
+    max_torque_Ncm: float | None = None
 
     def __post_init__(self):
         number("stroke.period_s", self.period_s, lo=0, lo_open=True, unit="s")
         number("stroke.amplitude_deg", self.amplitude_deg, lo=0, hi=360, lo_open=True, unit="deg")
+        choice("stroke.shape", self.shape, ("triangle", "spline"))
+        number("stroke.power_fraction", self.power_fraction, lo=0.05, hi=0.95)
+        r = self.range_deg
+        if not isinstance(r, (list, tuple)) or len(r) != 2:
+            raise ProblemError(f"stroke.range_deg: must be [lo, hi] in degrees, got {fmt(r)}")
+        lo = number("stroke.range_deg[0]", r[0], lo=-360, hi=360, unit="deg")
+        hi = number("stroke.range_deg[1]", r[1], lo=lo, hi=360, lo_open=True, unit="deg")
+        object.__setattr__(self, "range_deg", (float(lo), float(hi)))
+        if self.max_rate_deg_s is not None:
+            number("stroke.max_rate_deg_s", self.max_rate_deg_s, lo=0, lo_open=True,
+                   unit="deg/s")
+        if self.max_torque_Ncm is not None:
+            number("stroke.max_torque_Ncm", self.max_torque_Ncm, lo=0, lo_open=True,
+                   unit="N·cm")
+        if self.shape == "spline":
+            k = self.knots_deg
+            if not isinstance(k, (list, tuple)) or not 4 <= len(k) <= 64:
+                raise ProblemError(f"stroke.knots_deg: a spline needs a list of 4 to 64 angles "
+                                   f"[deg], got {fmt(k)}")
+            object.__setattr__(self, "knots_deg", tuple(
+                number(f"stroke.knots_deg[{i}]", v, lo=lo, hi=hi, unit="deg")
+                for i, v in enumerate(k)))
+        elif self.knots_deg is not None:
+            raise ProblemError("stroke.knots_deg: only for stroke.shape spline (the triangle "
+                               "is set by amplitude_deg and power_fraction)")
+        self._check_limits()
+
+    @property
+    def rate_limit_deg_s(self) -> float:
+        """The speed limit in force: max_rate_deg_s, or twice the paper's triangle speed."""
+        return self.max_rate_deg_s if self.max_rate_deg_s is not None else \
+            2 * (2 * 180.0 / self.period_s)
+
+    def _check_limits(self, steps: int = 2048) -> None:
+        """Range and rate at every one of ``steps`` equally spaced phases (the triangle's
+        extremes and speeds are exact; a spline's are checked where it is evaluated)."""
+        from .model.stroke import stroke_at_phase
+        lo, hi = self.range_deg
+        if self.shape == "triangle":
+            A, f = self.amplitude_deg, self.power_fraction
+            ext, rate = (0.0, A), A / (min(f, 1 - f) * self.period_s)
+            where = "the triangle's extremes 0 and amplitude_deg"
+        else:
+            phi = np.rad2deg(stroke_at_phase(self, np.arange(steps + 1) / steps))
+            ext = (float(phi.min()), float(phi.max()))
+            rate = float(np.max(np.abs(np.diff(phi)))) * steps / self.period_s
+            where = "the spline between its knots"
+        if ext[0] < lo - 1e-9 or ext[1] > hi + 1e-9:
+            raise ProblemError(f"stroke.range_deg: {where} reach {ext[0]:.4g}…{ext[1]:.4g} deg, "
+                               f"outside the range [{lo:g}, {hi:g}] deg")
+        if rate > self.rate_limit_deg_s * (1 + 1e-9):
+            raise ProblemError(f"stroke.max_rate_deg_s: the stroke turns at up to {rate:.4g} "
+                               f"deg/s, above the limit {self.rate_limit_deg_s:.4g} deg/s")
 
 
 @dataclass(frozen=True)
@@ -382,6 +456,7 @@ UNITS = {
     "design.damping": "N·cm·s/rad", "design.smoothing_rad": "rad", "design.k_stop": "N·cm/rad",
     "body.drag_N": "N", "body.drag_smoothing_cm_s": "cm/s", "medium.depth_scale": "-",
     "stroke.period_s": "s", "stroke.amplitude_deg": "deg", "mechanism.link_length_cm": "cm",
+    "stroke.power_fraction": "–", "stroke.max_rate_deg_s": "deg/s", "stroke.max_torque_Ncm": "N·cm",
     "mechanism.plate_height_cm": "cm",
 }
 

@@ -31,7 +31,8 @@ import numpy as np
 
 from . import interrupt, resources
 from .cache import DEFAULT
-from .model import build_model, params_from_problem, stroke_angle, stroke_grid, structure_key
+from .model import build_model, params_from_problem, stroke_grid, structure_key
+from .model.stroke import stroke_function
 from .problem import Problem
 from .stepper import Stepper
 
@@ -200,13 +201,10 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     ny = stp.model.ny
     p = params_from_problem(problem) if p is None else np.asarray(p, float)
     T_period = problem.stroke.period_s
-    A = np.deg2rad(problem.stroke.amplitude_deg)
     t, phi = stroke_grid(problem, N, C)
     K = len(t) - 1
     h = T_period / N
-
-    def stroke(tt):
-        return float(stroke_angle(tt, T_period, A))
+    stroke = stroke_function(problem.stroke)      # φ1(t) between grid points (substeps)
 
     m = _march(stp, sim, t, phi, h, p, np.zeros(ny) if y0 is None else np.asarray(y0, float),
                stroke)

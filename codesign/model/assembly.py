@@ -187,4 +187,6 @@ def structure_key(problem: "Problem") -> str:
     d["medium"].pop("depth_scale")
     d.pop("simulation")
     d.pop("name")
+    for k in ("power_fraction", "knots_deg"):  # the stroke's shape enters as φ1 on the grid
+        d["stroke"].pop(k)
     return repr(d)

@@ -80,9 +80,11 @@ class _CycleFunctions:
         ny, m = model.ny, model.ny - 1
         self.layout = CycleLayout(ny, N)
         t, phi = stroke_grid(problem, N, 1)
-        self.t, self.phi0 = t, phi               # the problem's stroke on the grid
+        self.t = t                               # (φ1 itself: per problem, CycleEquations)
         self.h = h = t[1] - t[0]
-        omega = 2 * np.deg2rad(problem.stroke.amplitude_deg) / problem.stroke.period_s
+        st = problem.stroke                      # the scale of stroke speeds: the triangle's
+        swing = st.amplitude_deg if st.shape == "triangle" else st.range_deg[1] - st.range_deg[0]
+        omega = 2 * np.deg2rad(swing) / st.period_s
         reach = problem.mechanism.links * problem.mechanism.link_length_cm
         self.vscale = np.r_[2 * omega * reach, np.full(m, 4 * omega)]
         # bounds of the joint NLP: |ẋ| ≤ 2 × tip speed, |q̇| ≤ 12ω (soft distal joints reach
@@ -191,6 +193,8 @@ class CycleEquations:
                space.to_p_units.tobytes(), (space.hi - space.lo).tobytes())
         fns = (cache or DEFAULT).get(key, lambda: _CycleFunctions(problem, space, int(N)))
         self.__dict__.update(vars(fns))
+        # the stroke on the grid is this problem's (the cached functions take φ1 as an input)
+        self.t, self.phi0 = stroke_grid(problem, int(N), 1)
 
     def inputs(self, d):
         """The model inputs of scaled design d on this grid (:class:`design.ModelInputs`)."""

@@ -77,8 +77,9 @@ def joint_key(eq: CycleEquations, problem, objective, ipopt_opts: dict):
 
 def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     """The joint NLP as an IPOPT solver over MX (construction ~0.5 s; an SX expansion with the
-    exact Hessian took 12 s). Parameters P = (p_fixed, figure scales (2), bound), so one solver
-    serves every numeric variant of the problem (drag, depth, budget)."""
+    exact Hessian took 12 s). Parameters P = (p_fixed, figure scales (2), bound, the stroke φ1 on
+    the grid), so one solver serves every numeric variant of the problem (drag, depth, budget,
+    the stroke's shape)."""
     N, ny, nd = eq.N, eq.layout.ny, eq.space.size
     npar = eq.model.layout.size
     lay = JointLayout(ny, N, nd, objective.needs_torque_sum())
@@ -86,12 +87,13 @@ def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     Y = ca.reshape(lay.get(X, "Y"), ny, N + 1)
     Vs = ca.reshape(lay.get(X, "Vs"), ny, N)
     D = lay.get(X, "d")
-    Par = ca.MX.sym("par", npar + 3)
+    Par = ca.MX.sym("par", npar + 3 + N + 1)
     p_fixed, scales, bound = Par[:npar], Par[npar:npar + 2], Par[npar + 2]
+    phi0 = Par[npar + 3:]                               # the problem's stroke on the grid
     val = ca.DM(eq.space.lo) + ca.DM(eq.space.hi - eq.space.lo) * D
     P = p_fixed + ca.mtimes(ca.DM(eq.space.S), ca.DM(eq.space.to_p_units) * val)
     B = eq.space.stroke_columns(eq.t)                   # the stroke's (affine) map, ModelInputs
-    PHI = ca.DM(eq.phi0) + (ca.mtimes(ca.DM(B), D) if B.any() else 0)
+    PHI = phi0 + (ca.mtimes(ca.DM(B), D) if B.any() else 0)
     G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N), PHI[1:].T,
                           ((PHI[1:] - PHI[:-1]) / eq.h).T)
     rows = [ca.vertcat(Y[0, 0], ca.vec(G), Y[1:, N] - Y[1:, 0])]
@@ -156,7 +158,7 @@ def solve_joint(nlp: JointNLP, eq: CycleEquations, w, d, scales, bound, lam_g0, 
     if lay.running_sum:
         T = eq.residual(w, d)[1]
         x0[b["S"]] = np.cumsum(T ** 2) / eq.N
-    par = np.r_[eq.space.p_fixed, scales, bound if bound is not None else 0.0]
+    par = np.r_[eq.space.p_fixed, scales, bound if bound is not None else 0.0, eq.phi0]
     try:
         sol = nlp.solver(x0=x0, p=par, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg,
                          lam_g0=lam_g0, lam_x0=lam_x0)
