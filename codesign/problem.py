@@ -86,6 +86,10 @@ class Mechanism:
         return self.links - 1
 
 
+RANGE_TOL_DEG = 1e-4    # a stroke optimised against its range sits there to IPOPT's tolerance
+RATE_TOL = 1e-6         # (relative) likewise for the rate limit
+
+
 @dataclass(frozen=True)
 class Stroke:
     """The actuated joint's stroke: link 1's absolute angle over one period [s]
@@ -97,7 +101,7 @@ class Stroke:
     range_deg : [lo, hi] the angles the body allows [deg]; max_rate_deg_s : the motor's speed
         limit [deg/s] (default twice the paper's triangle speed, 2 × 2·180°/T); max_torque_Ncm :
         optional torque limit [N·cm]. The range and the rate hold at every grid point of the
-        cycle (checked on the simulation grid and, for a spline, on 2048 phases).
+        cycle (checked on the simulation grid when the problem is built).
     """
     period_s: float
     amplitude_deg: float = 180.0
@@ -136,7 +140,6 @@ class Stroke:
         elif self.knots_deg is not None:
             raise ProblemError("stroke.knots_deg: only for stroke.shape spline (the triangle "
                                "is set by amplitude_deg and power_fraction)")
-        self._check_limits()
 
     @property
     def rate_limit_deg_s(self) -> float:
@@ -144,9 +147,10 @@ class Stroke:
         return self.max_rate_deg_s if self.max_rate_deg_s is not None else \
             2 * (2 * 180.0 / self.period_s)
 
-    def _check_limits(self, steps: int = 2048) -> None:
-        """Range and rate at every one of ``steps`` equally spaced phases (the triangle's
-        extremes and speeds are exact; a spline's are checked where it is evaluated)."""
+    def check_limits(self, steps: int) -> None:
+        """Range and rate at every point of a grid of ``steps`` per cycle (the triangle's
+        extremes and speeds are exact; a spline's are checked where it is evaluated: the
+        simulation's grid, as the co-design NLP holds them on its own)."""
         from .model.stroke import stroke_at_phase
         lo, hi = self.range_deg
         if self.shape == "triangle":
@@ -158,10 +162,10 @@ class Stroke:
             ext = (float(phi.min()), float(phi.max()))
             rate = float(np.max(np.abs(np.diff(phi)))) * steps / self.period_s
             where = "the spline between its knots"
-        if ext[0] < lo - 1e-9 or ext[1] > hi + 1e-9:
+        if ext[0] < lo - RANGE_TOL_DEG or ext[1] > hi + RANGE_TOL_DEG:
             raise ProblemError(f"stroke.range_deg: {where} reach {ext[0]:.4g}…{ext[1]:.4g} deg, "
                                f"outside the range [{lo:g}, {hi:g}] deg")
-        if rate > self.rate_limit_deg_s * (1 + 1e-9):
+        if rate > self.rate_limit_deg_s * (1 + RATE_TOL):
             raise ProblemError(f"stroke.max_rate_deg_s: the stroke turns at up to {rate:.4g} "
                                f"deg/s, above the limit {self.rate_limit_deg_s:.4g} deg/s")
 
@@ -357,7 +361,11 @@ def problem_from_dict(raw: Any) -> Problem:
             raise ProblemError(f"{key}: required field is missing")
     kwargs = {k: build(cls, raw[k], k) for k, cls in _SECTIONS.items()}
     kwargs["medium"] = _build_medium(raw["medium"])
-    return Problem(name=raw["name"], **kwargs)
+    problem = Problem(name=raw["name"], **kwargs)
+    # the stroke's limits at every point of the simulation grid (a problem a user builds; the
+    # tool's own grid changes of a built problem, e.g. the step-halving check, are not re-checked)
+    problem.stroke.check_limits(min(problem.simulation.steps_per_cycle, 100_000))
+    return problem
 
 
 def _set_dotted(raw: dict, key: str, value: Any) -> None:

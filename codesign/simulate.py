@@ -23,6 +23,7 @@ figures when the step is halved.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -130,7 +131,18 @@ def stepper(problem: Problem, cache=None) -> Stepper:
                                                         s.max_newton_iter, block=BLOCK))
 
 
-def _march(stp: Stepper, sim, t, phi, h, p, y0, stroke) -> dict:
+def speed_limits(problem) -> np.ndarray:
+    """(ny,) speeds no physical step exceeds: |ẋ| ≤ 20 ω L and |q̇| ≤ 100 ω, with ω the stroke's
+    rate limit [rad/s] (every stroke turns slower) and L the limb's length. The resistive laws
+    saturate in speed, so a quasi-static step where link 1 barely turns (a spline's dwell) is
+    nearly scale-free, and Newton can land on a spurious root with |ẋ| ~ 1e155 cm/s that meets
+    the residual tolerance; measured physical speeds stay below 3 ω L and 5 ω."""
+    w = np.deg2rad(problem.stroke.rate_limit_deg_s)
+    L = problem.mechanism.links * problem.mechanism.link_length_cm
+    return np.r_[20 * w * L, np.full(problem.mechanism.links - 1, 100 * w)]
+
+
+def _march(stp: Stepper, sim, t, phi, h, p, y0, stroke, vmax=None) -> dict:
     """Implicit-Euler steps over the grid (t, φ1): compiled blocks, each step's residual
     checked, recovery at the first that misses the tolerance (module docstring)."""
     K, ny = len(t) - 1, stp.model.ny
@@ -152,6 +164,8 @@ def _march(stp: Stepper, sim, t, phi, h, p, y0, stroke) -> dict:
                                          np.vstack([phi[i0], phi[i0 + 1]]), h, p)
         lim = min(B, K - k)
         good = (res[:lim] <= sim.newton_tol) & np.all(np.isfinite(ys[:lim]), axis=1)
+        if vmax is not None:                  # a spurious root far beyond physical speeds
+            good &= np.all(np.abs(vs[:lim]) <= vmax, axis=1)
         n_ok = lim if good.all() else int(np.argmin(good))
         if n_ok:
             Y[k + 1:k + 1 + n_ok], V[k + 1:k + 1 + n_ok] = ys[:n_ok], vs[:n_ok]
@@ -164,7 +178,7 @@ def _march(stp: Stepper, sim, t, phi, h, p, y0, stroke) -> dict:
         # step k+1 missed the tolerance on the fast path: recover it
         r_fast = float(res[n_ok])
         out = stp.robust_step(Y[k], v_last * (rates[k] / rate_last), t[k], h, p, stroke,
-                              max_depth=sim.max_subdivisions)
+                              max_depth=sim.max_subdivisions, vmax=vmax)
         if out is None:
             failed = k + 1
             break
@@ -195,8 +209,9 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     if N % 2 or N < 4:
         raise ValueError(f"steps_per_cycle: must be an even integer >= 4, got {N}")
     resources.check_simulation(problem, steps_per_cycle=N, cycles=C, written=False)
-    if N != sim.steps_per_cycle:
-        problem = problem.replace(**{"simulation.steps_per_cycle": N})
+    if N != sim.steps_per_cycle:              # the grid only (the rest stays as given)
+        problem = dataclasses.replace(problem, simulation=dataclasses.replace(
+            sim, steps_per_cycle=N))
     stp = stepper(problem, cache)
     ny = stp.model.ny
     p = params_from_problem(problem) if p is None else np.asarray(p, float)
@@ -207,7 +222,7 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     stroke = stroke_function(problem.stroke)      # φ1(t) between grid points (substeps)
 
     m = _march(stp, sim, t, phi, h, p, np.zeros(ny) if y0 is None else np.asarray(y0, float),
-               stroke)
+               stroke, speed_limits(problem))
     Y, V, TQ, recovered, max_res, failed, r_fast = (m[k] for k in (
         "Y", "V", "TQ", "recovered", "max_res", "failed", "r_fast"))
     wall = time.perf_counter() - t_start

@@ -134,26 +134,29 @@ class Stepper:
             v, G, J = vt, Gt, Jt
         return v, float(np.max(np.abs(G)))
 
-    def robust_step(self, y0, v_guess, t0, h, p, stroke, depth=0, max_depth=8):
+    def robust_step(self, y0, v_guess, t0, h, p, stroke, depth=0, max_depth=8, vmax=None):
         """Solve the step [t0, t0 + h]; returns (y1, v1, T1, residual, how) or None.
 
         ``stroke(t)`` gives φ1 [rad]. Subdivided steps return the mean velocity (y1 − y0)/h
-        and the torque at t0 + h.
+        and the torque at t0 + h. ``vmax`` (ny,): a root with a faster velocity is not a
+        physical one (module docstring of :mod:`codesign.simulate`) and is not accepted.
         """
         ph0, ph1 = stroke(t0), stroke(t0 + h)
         for g in (v_guess, np.zeros_like(v_guess), -np.asarray(v_guess)):
             v, r = self.damped_newton(g, y0, ph0, ph1, h, p)
-            if r <= self.tol and np.all(np.isfinite(v)):
+            if r <= self.tol and np.all(np.isfinite(v)) and (
+                    vmax is None or np.all(np.abs(v) <= vmax)):
                 y1 = y0 + h * v
                 T = float(self.model.torque(y1, v, ph1, (ph1 - ph0) / h, p))
                 return y1, v, T, r, "damped-newton"
         if depth >= max_depth:
             return None
-        first = self.robust_step(y0, v_guess, t0, h / 2, p, stroke, depth + 1, max_depth)
+        first = self.robust_step(y0, v_guess, t0, h / 2, p, stroke, depth + 1, max_depth, vmax)
         if first is None:
             return None
         ya, va, _, ra, _ = first
-        second = self.robust_step(ya, va, t0 + h / 2, h / 2, p, stroke, depth + 1, max_depth)
+        second = self.robust_step(ya, va, t0 + h / 2, h / 2, p, stroke, depth + 1, max_depth,
+                                  vmax)
         if second is None:
             return None
         y1, _, T1, r1, _ = second

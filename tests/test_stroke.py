@@ -61,7 +61,7 @@ def test_a_spline_stroke_simulates(reference):
       "stroke.max_rate_deg_s": 1000},
      "stroke.range_deg: the spline between its knots reach -33.75…213.8 deg, outside"),
     ({"stroke.shape": "spline", "stroke.knots_deg": [0, 180, 0, 180]},
-     "stroke.max_rate_deg_s: the stroke turns at up to 936 deg/s, above the limit 624"),
+     "stroke.max_rate_deg_s: the stroke turns at up to 935.9 deg/s, above the limit 624"),
     ({"stroke.shape": "spline", "stroke.knots_deg": [0, 90, 180]},
      "stroke.knots_deg: a spline needs a list of 4 to 64 angles"),
     ({"stroke.shape": "spline"}, "stroke.knots_deg: a spline needs a list of 4 to 64"),
@@ -83,3 +83,24 @@ def test_strokes_outside_the_limits_are_refused(reference, changes, match):
 def test_a_wider_range_admits_a_wider_triangle(reference):
     pr = reference.replace(**{"stroke.range_deg": [-17, 197], "stroke.amplitude_deg": 197})
     assert pr.stroke.range_deg == (-17.0, 197.0)
+
+
+def test_an_optimised_stroke_keeps_its_range_and_rate_at_every_grid_point(reference):
+    """Knots free at a fixed design, with a range and a rate limit that bind: the optimum
+    touches both and exceeds neither at any of the NLP's grid points (to IPOPT's tolerance)."""
+    from codesign.simulate import limit_cycle
+    K, N = 6, 200
+    knots = (75 - 70 * np.cos(2 * np.pi * np.arange(K) / K)).tolist()
+    pr = reference.replace(**{"stroke.shape": "spline", "stroke.knots_deg": knots,
+                              "stroke.range_deg": [0, 150], "stroke.max_rate_deg_s": 500})
+    sol = cd.solve(pr, cd.SolveOptions(free=("stroke.knots_deg",), multistart=0,
+                                       steps_per_cycle=N))
+    assert sol.success and sol.verified, sol.message
+    kn = np.array([sol.design[f"knots_deg[{j}]"] for j in range(K)])
+    phi = spline_basis(K, np.arange(N + 1) / N) @ kn                 # deg, on the NLP's grid
+    rate = np.abs(np.diff(phi)) / (pr.stroke.period_s / N)
+    assert phi.min() >= -1e-4 and phi.max() <= 150 + 1e-4
+    assert rate.max() <= 500 * (1 + 1e-6)
+    assert phi.max() > 149.9 and rate.max() > 499.9                  # both limits bind
+    start = limit_cycle(pr, steps_per_cycle=N).cycle_displacement_cm
+    assert sol.cycle_displacement_cm >= start - 1e-9                 # never worse than its start

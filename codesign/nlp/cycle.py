@@ -194,7 +194,9 @@ class CycleEquations:
         fns = (cache or DEFAULT).get(key, lambda: _CycleFunctions(problem, space, int(N)))
         self.__dict__.update(vars(fns))
         # the stroke on the grid is this problem's (the cached functions take φ1 as an input)
-        self.t, self.phi0 = stroke_grid(problem, int(N), 1)
+        t, phi = stroke_grid(problem, int(N), 1)
+        self.t, self.phi0 = t, space.stroke_fixed(t, phi)    # φ1 = phi0 + stroke_columns · d
+        self.stroke_rows = space.stroke_constraints(t)       # (A, lb, ub) or None
 
     def inputs(self, d):
         """The model inputs of scaled design d on this grid (:class:`design.ModelInputs`)."""

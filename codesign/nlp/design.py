@@ -43,6 +43,7 @@ class FreeField:
     unit: str
     to_p_units: float
     default_bounds: tuple
+    moves: str = "p"        # "p": a block of the parameter vector; "stroke": φ1 on the grid
 
 
 FREE_FIELDS = {
@@ -50,6 +51,8 @@ FREE_FIELDS = {
     "design.k_minus": FreeField("k_minus", "N·cm/rad", 1.0, (0.0, 700.0)),
     "design.damping": FreeField("damping", "N·cm·s/rad", 1.0, (0.0, 1.0)),
     "design.theta_low_deg": FreeField("theta_low", "deg", np.pi / 180, (-90.0, 0.0)),
+    # the spline stroke's knots; their bounds are further limited to the problem's range_deg
+    "stroke.knots_deg": FreeField("knots_deg", "deg", np.pi / 180, (-360.0, 360.0), "stroke"),
 }
 
 
@@ -65,6 +68,9 @@ class DesignSpace:
     p_fixed: np.ndarray
     uniform: tuple          # per free field: True when one value sets every joint
     tied: dict = None        # fields that follow another ({"design.k_minus": "design.k_plus"})
+    knots: tuple = ()       # indices of the variables that are stroke knots (in knot order)
+    period_s: float = 1.0   # the stroke's period (phases of the grid)
+    stroke_limits: tuple = (0.0, 0.0, 0.0)   # range lo, hi [rad] and rate limit [rad/s]
 
     @property
     def size(self) -> int:
@@ -82,10 +88,24 @@ class DesignSpace:
         p = params_from_problem(problem)
         spring = SPRINGS[problem.design.spring]
         names, fields, lo, hi, cols, conv, uniform = [], [], [], [], [], [], []
+        knots = []
+        st = problem.stroke
         for f in free:
-            _check_free(f, spring)
+            _check_free(f, spring, problem)
             spec = FREE_FIELDS[f]
             b_lo, b_hi = options.bounds[f]
+            if spec.moves == "stroke":        # one variable per knot, within the body's range
+                r_lo, r_hi = max(b_lo, st.range_deg[0]), min(b_hi, st.range_deg[1])
+                for j in range(len(st.knots_deg)):
+                    knots.append(len(names))
+                    names.append(f"{spec.block}[{j}]")
+                    fields.append(f)
+                    lo.append(r_lo)
+                    hi.append(r_hi)
+                    cols.append(np.zeros(layout.size))
+                    conv.append(spec.to_p_units)
+                uniform.append(False)
+                continue
             sl = layout.slice(spec.block)
             is_uniform = not isinstance(getattr(problem.design, f.split(".")[1]), tuple)
             uniform.append(is_uniform)
@@ -102,8 +122,11 @@ class DesignSpace:
                 conv.append(spec.to_p_units)
                 p[g] = 0.0
         S = np.column_stack(cols) if cols else np.zeros((layout.size, 0))
+        limits = (np.deg2rad(st.range_deg[0]), np.deg2rad(st.range_deg[1]),
+                  np.deg2rad(st.rate_limit_deg_s))
         return DesignSpace(tuple(names), tuple(fields), np.array(lo, float), np.array(hi, float),
-                           S, np.array(conv, float), p, tuple(uniform), dict(spring.tied))
+                           S, np.array(conv, float), p, tuple(uniform), dict(spring.tied),
+                           tuple(knots), float(st.period_s), limits)
 
     # --- maps --------------------------------------------------------------------------
     def value(self, d):
@@ -126,13 +149,65 @@ class DesignSpace:
         """∂p/∂d (npar, nd): p is affine in the scaled design."""
         return self.S * (self.to_p_units * (self.hi - self.lo))[None, :]
 
+    def _basis(self, t) -> np.ndarray:
+        """(len(t), K) spline basis of the free knots on the grid t [rad per rad of knot]."""
+        from ..model.stroke import spline_basis
+        return spline_basis(len(self.knots), np.asarray(t, float) / self.period_s)
+
     def stroke_columns(self, t) -> np.ndarray:
-        """dφ1(t_k)/dd (len(t), nd): how each variable moves the stroke on the grid t [s]. No
-        registered field moves it yet (all set p): zeros."""
-        return np.zeros((len(t), self.size))
+        """dφ1(t_k)/dd (len(t), nd): how each variable moves the stroke on the grid t [s] —
+        the spline basis times the knots' scaled range for knot variables (φ1 is linear in the
+        knots), zeros for the variables that set p."""
+        B = np.zeros((len(t), self.size))
+        if self.knots:
+            k = np.array(self.knots)
+            B[:, k] = self._basis(t) * (self.to_p_units[k] * (self.hi - self.lo)[k])[None, :]
+        return B
+
+    def stroke_fixed(self, t, phi_problem) -> np.ndarray:
+        """The part of φ1 on the grid t that d does not move: the problem's stroke, or with the
+        knots free, the spline through the knots' lower bounds (φ1 = this + stroke_columns · d)."""
+        if not self.knots:
+            return np.asarray(phi_problem, float)
+        k = np.array(self.knots)
+        return self._basis(t) @ (self.to_p_units[k] * self.lo[k])
+
+    def stroke_constraints(self, t):
+        """(A, lb, ub): the stroke's limits at every grid point as linear rows in d —
+        range lo ≤ φ1(t_k) ≤ hi for k = 0..N−1, and |φ1(t_{k+1}) − φ1(t_k)|/h ≤ the rate limit for
+        k = 0..N−1 (the last step wraps to the next cycle). None when no knot is free."""
+        if not self.knots:
+            return None
+        t = np.asarray(t, float)
+        B, f = self.stroke_columns(t), self.stroke_fixed(t, None)
+        h = t[1] - t[0]
+        lo, hi, rmax = self.stroke_limits
+        R = (B[1:] - B[:-1]) / h
+        fr = (f[1:] - f[:-1]) / h
+        A = np.vstack([B[:-1], R])
+        lb = np.r_[lo - f[:-1], -rmax - fr]
+        ub = np.r_[hi - f[:-1], rmax - fr]
+        return A, lb, ub
+
+    def with_stroke(self, problem, d):
+        """``problem`` with the stroke of design d (its knots; no other change). Not validated:
+        an optimiser's trial point may sit a rounding error outside the limits, which the
+        stroke rows of the NLP hold; the summary reports them."""
+        if not self.knots:
+            return problem
+        import dataclasses
+        k = np.array(self.knots)
+        knots = tuple(float(v) for v in self.value(d)[k])
+        st = problem.stroke
+        new = object.__new__(type(st))
+        for fld in dataclasses.fields(st):
+            object.__setattr__(new, fld.name, getattr(st, fld.name))
+        object.__setattr__(new, "knots_deg", knots)
+        return dataclasses.replace(problem, stroke=new)
 
     def inputs(self, d, t, phi0) -> ModelInputs:
-        """The model inputs of scaled design d on the grid t with the problem's stroke phi0."""
+        """The model inputs of scaled design d on the grid t; phi0 the fixed part of the stroke
+        (:meth:`stroke_fixed`)."""
         B = self.stroke_columns(t)
         return ModelInputs(self.p_of(d), np.asarray(phi0, float) + B @ np.asarray(d, float),
                            self.dp_dd, B)
@@ -141,7 +216,11 @@ class DesignSpace:
         """Scaled d of the problem's own design, clipped into the bounds."""
         p = params_from_problem(problem)
         val = []
+        knots = list(problem.stroke.knots_deg or ())
         for j in range(self.size):
+            if j in self.knots:
+                val.append(knots[self.knots.index(j)])
+                continue
             idx = int(np.argmax(self.S[:, j]))
             val.append(p[idx] / self.to_p_units[j])
         return np.clip(self.scaled(val), 0.0, 1.0)
@@ -164,10 +243,20 @@ class DesignSpace:
         return {n: float(v) for n, v in zip(self.names, self.value(d))}
 
 
-def _check_free(f: str, spring) -> None:
-    """A one-line error when the spring type cannot free field ``f``."""
+def _check_free(f: str, spring, problem=None) -> None:
+    """A one-line error when the spring type (or the stroke's shape) cannot free field ``f``."""
+    if f == "stroke.power_fraction":
+        raise ProblemError("--free stroke.power_fraction: not a co-design variable yet (the "
+                           "triangle is not linear in it); free the stroke as a spline: "
+                           "stroke.shape: spline, stroke.knots_deg: [...], --free "
+                           "stroke.knots_deg")
     if f not in FREE_FIELDS:
         raise ProblemError(f"--free {f}: must be one of {', '.join(FREE_FIELDS)}")
+    if FREE_FIELDS[f].moves == "stroke":
+        if problem is not None and problem.stroke.shape != "spline":
+            raise ProblemError(f"--free {f}: needs stroke.shape: spline with stroke.knots_deg "
+                               f"(4 or more angles at equally spaced phases)")
+        return
     if f in spring.tied:
         raise ProblemError(f"--free {f}: a {spring.name} spring ties it to {spring.tied[f]}; "
                            f"free {spring.tied[f]} ({f.split('.')[1]} follows it)")

@@ -66,7 +66,8 @@ class FeasiblePath:
         if left <= 0:                     # the cost of a start is bounded: the trial fails
             return None, None
         self.fallbacks += 1
-        lc = limit_cycle(self.problem, steps_per_cycle=eq.N, y0=y0, p=eq.space.p_of(d),
+        lc = limit_cycle(eq.space.with_stroke(self.problem, d), steps_per_cycle=eq.N, y0=y0,
+                         p=eq.space.p_of(d),
                          max_cycles=min(self.max_fallback_cycles, left), tol=1e-6)
         self.fallback_cycles += lc.cycles
         if not lc.last.success:
@@ -202,16 +203,21 @@ class _FiguresHessCB(ca.Callback):
         return [H.transpose(1, 0, 2).reshape(2 * self.nd, self.nd), ca.DM(2 * self.nd, 2)]
 
 
-def _build(objective, nd: int, ipopt_opts: dict, warm: bool):
+def _build(objective, nd: int, ipopt_opts: dict, warm: bool, lin=None):
     """The feasible-path IPOPT solver over d with parameters (figure scales (2), bound), its
-    callbacks evaluating whichever FeasiblePath the returned slot holds."""
+    callbacks evaluating whichever FeasiblePath the returned slot holds; ``lin`` = the stroke's
+    linear rows (A, lb, ub) (:meth:`DesignSpace.stroke_constraints`), ahead of the objective's
+    constraint."""
     slot = _Slot()
     cb = _FiguresCB(slot, nd)
     D, P = ca.MX.sym("d", nd), ca.MX.sym("par", 3)
     F = cb(D)
     nlp = {"x": D, "p": P, "f": objective.cost(F, P[:2])}
+    rows = [ca.mtimes(ca.DM(lin[0]), D)] if lin is not None else []
     if objective.constrained:
-        nlp["g"] = objective.constraint(F, P[:2]) - P[2]
+        rows.append(objective.constraint(F, P[:2]) - P[2])
+    if rows:
+        nlp["g"] = ca.vertcat(*rows)
     # bound_push/bound_frac: IPOPT moves a start within 1e-2 of a bound inside by default — a
     # start with k− = 2.48 of [0, 700] became 7.0, and the solve returned 5.107 cm/cycle from a
     # start worth 5.43; with 1e-6 it starts where it was asked to and reached 5.926 (measured).
@@ -231,20 +237,28 @@ def run(eq: CycleEquations, red: FeasiblePath, objective, d0, scales, bound, ipo
     built once per (objective, size, options) in ``cache`` (~0.45 s each).
 
     Returns (d, IPOPT stats, constraint multipliers (0 or 1,))."""
+    import hashlib
+
     from ..cache import DEFAULT
     nd = eq.space.size
+    lin = eq.stroke_rows
+    n_lin = 0 if lin is None else lin[0].shape[0]
+    lin_key = None if lin is None else hashlib.sha1(b"".join(
+        np.ascontiguousarray(a).tobytes() for a in lin)).hexdigest()
     key = ("feasible_path", objective.name, nd, repr(sorted(ipopt_opts.items())),
-           warm is not None)
+           warm is not None, lin_key)
     S, slot, _ = (cache or DEFAULT).get(key, lambda: _build(objective, nd, ipopt_opts,
-                                                            warm is not None))
+                                                            warm is not None, lin))
     slot.red = red
     kw = dict(x0=d0, lbx=0.0, ubx=1.0, p=np.r_[scales, bound if bound is not None else 0.0])
     if warm is not None:
         kw.update(lam_x0=warm[0])
         if objective.constrained and warm[1] is not None:
-            kw.update(lam_g0=warm[1])
-    if objective.constrained:
-        kw.update(lbg=-np.inf, ubg=0.0)
+            kw.update(lam_g0=np.r_[np.zeros(n_lin), warm[1]])
+    if n_lin or objective.constrained:
+        lbg = np.r_[lin[1] if n_lin else [], [-np.inf] * objective.constrained]
+        ubg = np.r_[lin[2] if n_lin else [], [0.0] * objective.constrained]
+        kw.update(lbg=lbg, ubg=ubg)
     try:
         sol = S(**kw)
     except RuntimeError:                      # CasADi wraps a Ctrl-C in a callback like this
@@ -254,5 +268,7 @@ def run(eq: CycleEquations, red: FeasiblePath, objective, d0, scales, bound, ipo
         slot.red = None
     interrupt.check()                         # ... or swallows it and IPOPT returns
     d = np.clip(sol["x"].full().ravel(), 0.0, 1.0)
-    lam_g = sol["lam_g"].full().ravel() if objective.constrained else np.zeros(0)
+    lam_all = sol["lam_g"].full().ravel() if (n_lin or objective.constrained) else np.zeros(0)
+    lam_g = lam_all[n_lin:]                      # the objective's constraint (0 or 1)
+    red.stroke_multipliers = lam_all[:n_lin]     # the stroke rows', for the joint NLP
     return d, S.stats(), lam_g

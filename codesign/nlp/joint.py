@@ -103,6 +103,9 @@ def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
         F = ca.vertcat(Y[0, N], S[-1])
     else:
         F = ca.vertcat(Y[0, N], ca.sumsqr(T) / N)
+    lin = eq.stroke_rows                   # the stroke's range and rate at every grid point
+    if lin is not None:
+        rows.append(ca.mtimes(ca.DM(lin[0]), D))
     if objective.constrained:
         rows.append(objective.constraint(F, scales) - bound)
     nlp = {"x": X, "p": Par, "f": objective.cost(F, scales), "g": ca.vertcat(*rows)}
@@ -115,8 +118,9 @@ def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     solver = ca.nlpsol("cycle_nlp", "ipopt", nlp, opts)
     lbx, ubx = _variable_bounds(eq, lay)
     n_eq = eq.n_eq + (N if lay.running_sum else 0)
-    lbg = np.r_[np.zeros(n_eq), [-np.inf] * objective.constrained]
-    ubg = np.zeros(n_eq + objective.constrained)
+    lin_lb, lin_ub = (lin[1], lin[2]) if lin is not None else (np.zeros(0), np.zeros(0))
+    lbg = np.r_[np.zeros(n_eq), lin_lb, [-np.inf] * objective.constrained]
+    ubg = np.r_[np.zeros(n_eq), lin_ub, np.zeros(int(objective.constrained))]
     return JointNLP(solver, lay, lbx, ubx, lbg, ubg, eq.n_eq)
 
 
@@ -134,13 +138,18 @@ def _variable_bounds(eq: CycleEquations, lay: JointLayout):
     return lbx, ubx
 
 
-def initial_multipliers(nlp: JointNLP, eq: CycleEquations, c, lam, grad, mu):
-    """(lam_g0, lam_x0) of the joint NLP from the feasible path's adjoints (module docstring)."""
+def initial_multipliers(nlp: JointNLP, eq: CycleEquations, c, lam, grad, mu, lam_lin=None):
+    """(lam_g0, lam_x0) of the joint NLP from the feasible path's adjoints (module docstring);
+    ``lam_lin``: the feasible path's multipliers of the stroke rows (the same rows here)."""
     lay = nlp.layout
     lam_g = np.zeros(nlp.lbg.size)
     lam_g[:nlp.n_cycle_rows] = -(c @ lam)
+    start = nlp.n_cycle_rows
     if lay.running_sum:
         lam_g[nlp.n_cycle_rows:nlp.n_cycle_rows + eq.N] = -c[1]
+        start += eq.N
+    if lam_lin is not None and len(lam_lin) and eq.stroke_rows is not None:
+        lam_g[start:start + len(lam_lin)] = lam_lin
     if mu is not None and len(mu):
         lam_g[-1] = float(mu[0])
     lam_x = np.zeros(lay.size)

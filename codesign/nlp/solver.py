@@ -108,7 +108,17 @@ class _Context:
         if r["w"] is None or not np.all(np.isfinite(r["F"])):
             return math.inf
         f, viol = self.objective.value(r["F"], self.scales, self.bound)
-        return f + 1e3 * max(0.0, viol - VIOL_TOL)
+        return f + 1e3 * max(0.0, viol - VIOL_TOL) + 1e3 * max(0.0, self.stroke_violation(
+            r["d"]) - VIOL_TOL)
+
+    def stroke_violation(self, d) -> float:
+        """How far design d's stroke leaves its range [rad] or rate limit [rad/s] at the worst
+        grid point (0 when no knot is free or it stays inside)."""
+        lin = self.eq.stroke_rows
+        if lin is None:
+            return 0.0
+        g = lin[0] @ np.asarray(d, float)
+        return float(max(0.0, np.max(lin[1] - g), np.max(g - lin[2])))
 
 
 def _initial(problem, options, space, eq, warm_start, say):
@@ -155,7 +165,9 @@ def _one_start(ctx: _Context, red, d_start, warm, label) -> dict:
                                       ctx.bound, dict(ctx.options.ipopt), warm=warm,
                                       cache=ctx.cache)
     F, grad, lam, w = red.eval(d_opt)
-    return dict(d=d_opt, F=F, grad=grad, lam=lam, w=w, mu=mu, status=st["return_status"],
+    return dict(d=d_opt, F=F, grad=grad, lam=lam, w=w, mu=mu,
+                lam_lin=getattr(red, "stroke_multipliers", np.zeros(0)),
+                status=st["return_status"],
                 iters=st["iter_count"], hist=st.get("iterations", {}), label=label,
                 start=ctx.eq.space.as_dict(d_start), fallbacks=red.fallbacks,
                 fallback_cycles=red.fallback_cycles, seed=seed)
@@ -200,7 +212,8 @@ def _polish(ctx: _Context, best: dict, say) -> dict:
     mu = best["mu"] if ctx.objective.constrained else None
     c = ctx.objective.multipliers(best["F"], ctx.scales, ctx.bound or 0.0,
                                   float(mu[0]) if mu is not None and len(mu) else 0.0)
-    lam_g0, lam_x0 = joint.initial_multipliers(nlp, eq, c, best["lam"], best["grad"], mu)
+    lam_g0, lam_x0 = joint.initial_multipliers(nlp, eq, c, best["lam"], best["grad"], mu,
+                                               best.get("lam_lin"))
     say("simultaneous IPOPT on the joint NLP (exact Hessian)")
     w, d, st, lam_g, lam_x = joint.solve_joint(nlp, eq, best["w"], best["d"], ctx.scales,
                                                ctx.bound, lam_g0, lam_x0)
@@ -208,7 +221,8 @@ def _polish(ctx: _Context, best: dict, say) -> dict:
     _, T = eq.residual(w, d)
     dx, T2 = eq.figures(w, T)
     say(f"joint NLP: {st['return_status']} after {st['iter_count']} iterations; verifying")
-    ver = verify(ctx.problem, eq, w, d, dx, T2, ctx.options.verify_rel_tol,
+    ver = verify(eq.space.with_stroke(ctx.problem, d), eq, w, d, dx, T2,
+                 ctx.options.verify_rel_tol,
                  ctx.options.verify_floor_cm, ctx.options.halving_rel_tol)
     return dict(w=w, d=d, T=T, dx=dx, T2=T2, stats=st, lam_g=lam_g, lam_x=lam_x, ver=ver)
 
@@ -268,7 +282,7 @@ SEEN_RTOL = 1e-7     # "worse than seen" beyond this share of the scaled objecti
 
 def _seen_check(ctx: _Context, out: dict, seen: dict):
     """(status, message) when the polished design is worse than the best design evaluated."""
-    final = ctx.rank({"w": out["w"], "F": np.array([out["dx"], out["T2"]])})
+    final = ctx.rank({"w": out["w"], "d": out["d"], "F": np.array([out["dx"], out["T2"]])})
     best = ctx.rank(seen)
     if final <= best + SEEN_RTOL * max(1.0, abs(best)):
         return None
@@ -316,7 +330,8 @@ def _solution(ctx: _Context, out: dict, best: dict, seen: dict, results: list,
 
 def design_full(problem, space: DesignSpace, d) -> dict:
     """Every per-joint design field as used (free values put in, tied fields followed)."""
-    pr = problem.replace(**space.overrides(d))
+    pr = problem.replace(**{k: v for k, v in space.overrides(d).items()
+                            if k.startswith("design.")})    # the stroke: in ``design``
     return {k: list(pr.joint_values(k)) for k in ("k_plus", "k_minus", "theta_low_deg",
                                                   "damping")}
 
