@@ -164,8 +164,36 @@ def plot_design(design_full: dict, ax=None, paper: bool = True):
     return ax
 
 
+def plot_stroke(traj, problem, ax=None):
+    """The stroke of a cycle, φ1 and its rate over the period, against the paper's triangle
+    (0 → 180° → 0 at constant speed) for reference; the range and rate limits dashed."""
+    ax = _ax(ax)
+    T = problem.stroke.period_s
+    t = np.asarray(traj.t) - traj.t[0]
+    phi = np.rad2deg(np.asarray(traj.phi1))
+    tri = 180.0 * (1 - np.abs(1 - 2 * np.mod(t / T, 1.0)))
+    ax.plot(t, phi, color="C0", lw=1.6, label="stroke φ1")
+    ax.plot(t, tri, color="0.5", lw=1, ls="--", label="paper's triangle")
+    for b in problem.stroke.range_deg:
+        ax.axhline(b, color="C0", lw=0.6, ls=":")
+    ax.set_xlabel("time in the cycle t [s]")
+    ax.set_ylabel("link-1 angle φ1 [deg]")
+    ax2 = ax.twinx()
+    rate = np.diff(phi) / np.diff(t)
+    ax2.step(t[1:], rate, where="pre", color="C3", lw=1, label="rate dφ1/dt (right)")
+    lim = problem.stroke.rate_limit_deg_s
+    ax2.axhline(lim, color="C3", lw=0.6, ls=":")
+    ax2.axhline(-lim, color="C3", lw=0.6, ls=":", label="limits (dotted)")
+    ax2.set_ylabel("rate [deg/s]", color="C3")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="lower center")
+    ax.grid(alpha=0.3)
+    return ax
+
+
 def solution_figure(sol, title: str = ""):
-    fig, axs = plt.subplots(2, 3, figsize=(15, 7))
+    fig, axs = plt.subplots(2, 3, figsize=(16, 7.5))
     traj = sol.trajectory
     plot_body_x(traj, axs[0, 0])
     plot_joint_angles(traj, axs[0, 1])
@@ -173,12 +201,10 @@ def solution_figure(sol, title: str = ""):
     plot_snapshots(traj, _joints_fn(sol.problem), sol.steps_per_cycle, ax=axs[1, 0])
     if "k_plus" in sol.design_full and sol.design_full["k_plus"]:
         plot_design(sol.design_full, axs[1, 1])
-    axs[1, 2].axis("off")
-    lines = [f"objective: {sol.objective}", f"IPOPT: {sol.status}",
-             f"iterations: {sol.iterations['total']}", f"verified: {sol.verified}"]
-    lines += [f"{k} = {v:.4g}" for k, v in sol.design.items()]
-    axs[1, 2].text(0.0, 1.0, "\n".join(lines), va="top", family="monospace", fontsize=8,
-                   transform=axs[1, 2].transAxes)
+    plot_stroke(traj, sol.problem, axs[1, 2])
+    lines = [f"objective: {sol.objective}; IPOPT: {sol.status}; "
+             f"{sol.iterations['total']} iterations; verified: {sol.verified}"]
+    axs[1, 1].set_title(lines[0], fontsize=8)
     state = ("optimal, verified" if sol.success else
              f"NOT A VERIFIED OPTIMUM: {sol.status}, verified={sol.verified}")
     fig.suptitle(f"{title}  Δx/cycle = {sol.cycle_displacement_cm:.4f} cm, ⟨T²⟩ = "
