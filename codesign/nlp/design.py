@@ -243,13 +243,16 @@ class DesignSpace:
         return {n: float(v) for n, v in zip(self.names, self.value(d))}
 
 
+POWER_FRACTION_NOT_FREE = (
+    "codesign.free: stroke.power_fraction is not a co-design variable yet (the triangle is not "
+    "linear in it); sweep it (codesign sweep --param stroke.power_fraction), or free the stroke "
+    "as a spline: stroke.shape: spline, stroke.knots_deg: [...], --free stroke.knots_deg")
+
+
 def _check_free(f: str, spring, problem=None) -> None:
     """A one-line error when the spring type (or the stroke's shape) cannot free field ``f``."""
     if f == "stroke.power_fraction":
-        raise ProblemError("--free stroke.power_fraction: not a co-design variable yet (the "
-                           "triangle is not linear in it); free the stroke as a spline: "
-                           "stroke.shape: spline, stroke.knots_deg: [...], --free "
-                           "stroke.knots_deg")
+        raise ProblemError(POWER_FRACTION_NOT_FREE)
     if f not in FREE_FIELDS:
         raise ProblemError(f"--free {f}: must be one of {', '.join(FREE_FIELDS)}")
     if FREE_FIELDS[f].moves == "stroke":
