@@ -109,13 +109,13 @@ class _Context:
             return math.inf
         f, viol = self.objective.value(r["F"], self.scales, self.bound)
         return f + 1e3 * max(0.0, viol - VIOL_TOL) + 1e3 * max(0.0, self.stroke_violation(
-            r["d"]) - VIOL_TOL)
+            r.get("d")) - VIOL_TOL)
 
     def stroke_violation(self, d) -> float:
         """How far design d's stroke leaves its range [rad] or rate limit [rad/s] at the worst
         grid point (0 when no knot is free or it stays inside)."""
         lin = self.eq.stroke_rows
-        if lin is None:
+        if lin is None or d is None:
             return 0.0
         g = lin[0] @ np.asarray(d, float)
         return float(max(0.0, np.max(lin[1] - g), np.max(g - lin[2])))
@@ -282,7 +282,7 @@ SEEN_RTOL = 1e-7     # "worse than seen" beyond this share of the scaled objecti
 
 def _seen_check(ctx: _Context, out: dict, seen: dict):
     """(status, message) when the polished design is worse than the best design evaluated."""
-    final = ctx.rank({"w": out["w"], "d": out["d"], "F": np.array([out["dx"], out["T2"]])})
+    final = ctx.rank({"w": out["w"], "d": out.get("d"), "F": np.array([out["dx"], out["T2"]])})
     best = ctx.rank(seen)
     if final <= best + SEEN_RTOL * max(1.0, abs(best)):
         return None
