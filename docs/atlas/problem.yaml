@@ -9,6 +9,14 @@ mechanism:
 stroke:
   period_s: 1.1538461538461537
   amplitude_deg: 180
+  shape: triangle
+  power_fraction: 0.5
+  knots_deg: null
+  range_deg:
+  - 0.0
+  - 180.0
+  max_rate_deg_s: null
+  max_torque_Ncm: null
 design:
   spring: asymmetric
   k_plus:
@@ -60,6 +68,9 @@ codesign:
     design.theta_low_deg:
     - -90.0
     - 0.0
+    stroke.knots_deg:
+    - -360.0
+    - 360.0
   objective: max_displacement
   torque_budget_N2cm2: null
   min_displacement_cm: null
