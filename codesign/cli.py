@@ -171,6 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
                     metavar="dotted.key=VALUE")
     st.add_argument("--quick", action="store_true", help="coarse grids (minutes → seconds)")
     st.add_argument("--json", action="store_true")
+    _add_scheduler(st)
     st.add_argument("--out", default=None,
                     help="output folder (default results/studies/NAME; for all and report: "
                          "the folder of REPORT.md, default results/, studies under studies/)")
@@ -690,8 +691,10 @@ def cmd_study(args) -> int:
     if args.name not in STUDIES:
         raise ProblemError(f"study: must be one of {', '.join(STUDIES)} or all, "
                            f"got {args.name!r}")
+    from .executor import use
     problem = _load(args)[0]
-    out = run_study(args.name, problem, quick=args.quick)
+    with _executor(args) as ex, use(ex):
+        out = run_study(args.name, problem, quick=args.quick)
     summary = {"study": out.name, "quick": args.quick, "problem": problem.name,
                "checks": out.checks, **out.summary, "provenance": results.provenance()}
     d = Path(args.out) if args.out else Path("results") / "studies" / args.name

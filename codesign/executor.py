@@ -75,11 +75,30 @@ def _die_with_parent() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the parent's to handle
 
 
+_AMBIENT: list = []     # executors installed by :func:`use` (innermost last)
+
+
+@contextlib.contextmanager
+def use(executor):
+    """Within the block, code that takes no ``executor=`` (a study's sweeps, say) runs its
+    batches on ``executor`` instead of fresh local processes (None: no change)."""
+    if executor is None:
+        yield
+        return
+    _AMBIENT.append(executor)
+    try:
+        yield
+    finally:
+        _AMBIENT.pop()
+
+
 @contextlib.contextmanager
 def local_executor(executor=None, workers: int | None = None, tasks: int | None = None):
-    """Yield ``executor`` if given (the caller owns it); otherwise a process pool of ``workers``
-    (default: all cores, at most ``tasks``) that is shut down on exit, or a
-    :class:`SerialExecutor` when one worker suffices."""
+    """Yield ``executor`` if given (the caller owns it), else the one installed by :func:`use`;
+    otherwise a process pool of ``workers`` (default: all cores, at most ``tasks``) that is shut
+    down on exit, or a :class:`SerialExecutor` when one worker suffices."""
+    if executor is None and _AMBIENT and workers is None:
+        executor = _AMBIENT[-1]
     if executor is not None:
         yield executor
         return
