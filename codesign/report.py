@@ -56,12 +56,14 @@ def assemble(base: str | Path) -> str:
     return "\n".join(parts)
 
 
-def _command_words(command: str) -> str:
-    """The atlas's command line as a user types it (the program's path shortened)."""
-    words = command.split()
+def _command_words(command) -> str:
+    """The atlas's command line as a user types it (the program's path shortened; arguments
+    with spaces or brackets quoted)."""
+    import shlex
+    words = list(command) if isinstance(command, (list, tuple)) else shlex.split(command)
     if words and words[0].endswith("codesign"):
         words[0] = "codesign"
-    return " ".join(words)
+    return " ".join(shlex.quote(w) for w in words)
 
 
 def write(base: str | Path) -> Path:
