@@ -129,7 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--points", type=int, default=10,
                    help="points on each family's front (2 to 200; default 10)")
     f.add_argument("--quick", action="store_true",
-                   help="4 points per front, 7 hard-stop angles, single-start solves")
+                   help="4 points per front, 7 hard-stop angles, single-start solves (not "
+                        "quick: 286 s on 2 cores here, most of it one joint-wise budget point)")
     _add_scheduler(f)
     b = _p("baseline", help="evolutionary baselines: the paper's single-objective "
                                         "search (DE) or NSGA-II's front (pymoo)")
