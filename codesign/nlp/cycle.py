@@ -34,7 +34,7 @@ import scipy.sparse.linalg as spla
 from ..cache import DEFAULT
 from ..compile import native
 from ..model import build_model, stroke_grid, structure_key
-from .design import DesignSpace
+from .design import DesignSpace, ModelInputs
 
 
 FOLD_MARGIN = np.deg2rad(10.0)   # the joint NLP's |q| bound beyond the fold limit [rad]
@@ -79,8 +79,7 @@ class _CycleFunctions:
         self.model = model = build_model(problem)
         ny, m = model.ny, model.ny - 1
         self.layout = CycleLayout(ny, N)
-        t, phi = stroke_grid(problem, N, 1)
-        self.t = t                               # (φ1 itself: per problem, CycleEquations)
+        self.t = t = stroke_grid(problem, N, 1)[0]    # (φ1 itself: per problem, CycleEquations)
         self.h = h = t[1] - t[0]
         st = problem.stroke                      # the scale of stroke speeds: the triangle's
         swing = st.amplitude_deg if st.shape == "triangle" else st.range_deg[1] - st.range_deg[0]
@@ -195,12 +194,15 @@ class CycleEquations:
         self.__dict__.update(vars(fns))
         # the stroke on the grid is this problem's (the cached functions take φ1 as an input)
         t, phi = stroke_grid(problem, int(N), 1)
-        self.t, self.phi0 = t, space.stroke_fixed(t, phi)    # φ1 = phi0 + stroke_columns · d
+        self.t, self.phi0 = t, space.stroke_fixed(t, phi)    # φ1 = phi0 + stroke_B · d
+        self.stroke_B = space.stroke_columns(t)              # once: a spline fit costs ~1 ms
         self.stroke_rows = space.stroke_constraints(t)       # (A, lb, ub) or None
 
     def inputs(self, d):
         """The model inputs of scaled design d on this grid (:class:`design.ModelInputs`)."""
-        return self.space.inputs(d, self.t, self.phi0)
+        d = np.asarray(d, float)
+        return ModelInputs(self.space.p_of(d), self.phi0 + self.stroke_B @ d, self.space.dp_dd,
+                           self.stroke_B)
 
     def _args(self, w, d, with_du: bool = False):
         """The mapped step function's inputs at (w, d): states, velocities, p per step, the

@@ -205,13 +205,6 @@ class DesignSpace:
         object.__setattr__(new, "knots_deg", knots)
         return dataclasses.replace(problem, stroke=new)
 
-    def inputs(self, d, t, phi0) -> ModelInputs:
-        """The model inputs of scaled design d on the grid t; phi0 the fixed part of the stroke
-        (:meth:`stroke_fixed`)."""
-        B = self.stroke_columns(t)
-        return ModelInputs(self.p_of(d), np.asarray(phi0, float) + B @ np.asarray(d, float),
-                           self.dp_dd, B)
-
     def start(self, problem) -> np.ndarray:
         """Scaled d of the problem's own design, clipped into the bounds."""
         p = params_from_problem(problem)

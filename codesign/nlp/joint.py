@@ -92,7 +92,7 @@ def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     phi0 = Par[npar + 3:]                               # the problem's stroke on the grid
     val = ca.DM(eq.space.lo) + ca.DM(eq.space.hi - eq.space.lo) * D
     P = p_fixed + ca.mtimes(ca.DM(eq.space.S), ca.DM(eq.space.to_p_units) * val)
-    B = eq.space.stroke_columns(eq.t)                   # the stroke's (affine) map, ModelInputs
+    B = eq.stroke_B                                     # the stroke's (affine) map, ModelInputs
     PHI = phi0 + (ca.mtimes(ca.DM(B), D) if B.any() else 0)
     G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N), PHI[1:].T,
                           ((PHI[1:] - PHI[:-1]) / eq.h).T)
