@@ -236,7 +236,8 @@ def run(eq: CycleEquations, red: FeasiblePath, objective, d0, scales, bound, ipo
     """IPOPT over the scaled design from d0; warm = (lam_x0, lam_g0) or None. The solver is
     built once per (objective, size, options) in ``cache`` (~0.45 s each).
 
-    Returns (d, IPOPT stats, constraint multipliers (0 or 1,))."""
+    Returns (d, IPOPT stats, the objective constraint's multiplier (0 or 1,), the stroke
+    rows' multipliers (n_lin,))."""
     import hashlib
 
     from ..cache import DEFAULT
@@ -269,6 +270,5 @@ def run(eq: CycleEquations, red: FeasiblePath, objective, d0, scales, bound, ipo
     interrupt.check()                         # ... or swallows it and IPOPT returns
     d = np.clip(sol["x"].full().ravel(), 0.0, 1.0)
     lam_all = sol["lam_g"].full().ravel() if (n_lin or objective.constrained) else np.zeros(0)
-    lam_g = lam_all[n_lin:]                      # the objective's constraint (0 or 1)
-    red.stroke_multipliers = lam_all[:n_lin]     # the stroke rows', for the joint NLP
-    return d, S.stats(), lam_g
+    # the objective's constraint (0 or 1), and the stroke rows' (for the joint NLP)
+    return d, S.stats(), lam_all[n_lin:], lam_all[:n_lin]

@@ -161,12 +161,12 @@ def _one_start(ctx: _Context, red, d_start, warm, label) -> dict:
     seed = dict(d=np.asarray(d_start, float), F=F0, grad=g0, lam=lam0, w=w0,
                 mu=np.zeros(int(ctx.objective.constrained)), status="start", iters=0, hist={},
                 label=f"{label} (its starting design)", start=ctx.eq.space.as_dict(d_start))
-    d_opt, st, mu = feasible_path.run(ctx.eq, red, ctx.objective, d_start, ctx.scales,
+    d_opt, st, mu, lam_lin = feasible_path.run(ctx.eq, red, ctx.objective, d_start, ctx.scales,
                                       ctx.bound, dict(ctx.options.ipopt), warm=warm,
                                       cache=ctx.cache)
     F, grad, lam, w = red.eval(d_opt)
     return dict(d=d_opt, F=F, grad=grad, lam=lam, w=w, mu=mu,
-                lam_lin=getattr(red, "stroke_multipliers", np.zeros(0)),
+                lam_lin=lam_lin,
                 status=st["return_status"],
                 iters=st["iter_count"], hist=st.get("iterations", {}), label=label,
                 start=ctx.eq.space.as_dict(d_start), fallbacks=red.fallbacks,
