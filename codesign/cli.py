@@ -32,16 +32,14 @@ def _add_scheduler(p: argparse.ArgumentParser):
                         "default: $CODESIGN_SCHEDULER, else local processes on all cores")
 
 
-def _executor(args, workers=None, tasks=None):
+def _executor(args):
     """The executor ``--scheduler`` names, as a context manager yielding it (None: the
     library's default, local processes)."""
     import contextlib
 
     from .executor import executor_from, executor_spec
     spec = executor_spec(getattr(args, "scheduler", None))
-    if spec is None and workers is None:
-        return contextlib.nullcontext(None)
-    return executor_from(spec, workers, tasks)
+    return contextlib.nullcontext(None) if spec is None else executor_from(spec)
 
 
 def _objective_names():

@@ -177,12 +177,9 @@ class DaskExecutor:
 
     @staticmethod
     def _results(futures) -> Iterator:
-        from . import interrupt
         try:
             for f in futures:
-                while not f.done():
-                    interrupt.check()
-                    time.sleep(0.02)
+                wait_first([f], poll_s=0.02)
                 yield f.result()
         finally:
             for f in futures:

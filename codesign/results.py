@@ -131,15 +131,17 @@ def _exchange(a: Path, b: Path) -> bool:
     return f(AT_FDCWD, os.fsencode(a), AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE) == 0
 
 
-def _check_target(out: Path, flag: str = "--out") -> None:
+def _check_target(out: Path, flag: str = "--out", probe: bool = True) -> None:
     """Refuse, before anything is computed, a result folder that cannot be one: a file, a
-    path under a file, a place where no folder can be made (read-only, /proc, /sys), or a
-    folder of someone else's files. Nothing is left behind by the check."""
+    path under a file, a place where no folder can be made (read-only, /proc, /sys; skipped
+    with ``probe=False`` where a folder was just made there), or a folder of someone else's
+    files. Nothing is left behind by the check."""
     from .validate import ProblemError
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ProblemError(f"{flag} {out}: exists and is not a folder; choose a folder path")
-    check_writable(out, flag)
+    if probe:
+        check_writable(out, flag)
     if out.is_dir() and any(out.iterdir()) and not (out / MARKER).exists() and not (
             out / "problem.yaml").exists():       # problem.yaml: a bundle of the first version
         raise ProblemError(f"{flag} {out}: holds files that are not a codesign result; choose an "
@@ -212,7 +214,7 @@ def write_bundle(out_dir: str | Path, files: dict[str, str | bytes]) -> list[Pat
         try:
             fcntl.flock(lock, fcntl.LOCK_EX)
             _remove_stale(out)
-            _check_target(out)
+            _check_target(out, probe=False)     # again under the lock: tmp proves writability
             if not out.exists():
                 os.rename(tmp, out)
             elif _exchange(tmp, out):

@@ -25,11 +25,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def stroke_angle(t, period: float, amplitude: float, power_fraction: float = 0.5):
-    """The triangle stroke φ1(t) [rad] for times t [s] (array-like)."""
-    return _triangle(np.mod(np.asarray(t, dtype=float) / period, 1.0), amplitude, power_fraction)
-
-
 def _triangle(phase, A: float, f: float):
     phase = np.asarray(phase, float)
     if f == 0.5:                      # the paper's stroke, exactly as the first version had it
