@@ -212,8 +212,9 @@ class AtlasResult:
         or with ``fixed`` that design's figure."""
         Z = np.full(self.shape, np.nan)
         for idx, r in self.rows.items():
-            if fixed is not None:
-                Z[idx] = r["fixed"].get(fixed, {}).get(key, np.nan)
+            if fixed is not None:             # only a fixed design's converged limit cycle
+                f = r["fixed"].get(fixed, {})
+                Z[idx] = f.get(key, np.nan) if f.get("converged") else np.nan
             elif key in r["design"]:
                 Z[idx] = r["design"][key]
             elif key in r and isinstance(r[key], (int, float)):
@@ -228,16 +229,20 @@ class AtlasResult:
         header = ([a.field for a in self.axes] + ["status", "success", "verified",
                   "cycle_displacement_cm", "torque_cost_N2cm2", "warm_from"] + names +
                   [f"{f} cycle_displacement_cm" for f in fixed] +
+                  [f"{f} converged" for f in fixed] +
                   [f"gain over {f} cm" for f in fixed])
         rows = []
         for idx in sorted(self.rows):
             r = self.rows[idx]
-            fx = [r["fixed"].get(f, {}).get("cycle_displacement_cm", math.nan) for f in fixed]
+            fr = [r["fixed"].get(f, {}) for f in fixed]
+            fx = [f.get("cycle_displacement_cm", math.nan) for f in fr]
+            ok = [bool(f.get("converged")) for f in fr]
             rows.append([a.values[i] for a, i in zip(self.axes, idx)] +
                         [r["status"], r["success"], r["verified"], r["cycle_displacement_cm"],
                          r["torque_cost_N2cm2"], _key(r["warm_from"]) if r["warm_from"] else ""]
-                        + [r["design"].get(n, math.nan) for n in names] + fx +
-                        [r["cycle_displacement_cm"] - v for v in fx])
+                        + [r["design"].get(n, math.nan) for n in names] + fx + ok +
+                        [r["cycle_displacement_cm"] - v if c else math.nan
+                         for v, c in zip(fx, ok)])      # no gain over an unconverged cycle
         return header, rows
 
     def summary(self) -> dict:
@@ -457,6 +462,11 @@ def atlas_markdown(res: AtlasResult, command: str = "") -> str:
                           + ("" if inside else " (this design is outside the design space)")
                           + f"; the largest gain, {G[at]:.3f} cm/cycle, is at {where} "
                             f"({dx[at]:.3f} against {fx[at]:.3f} cm/cycle)."]
+    for name in res.fixed:
+        bad = sum(not r["fixed"].get(name, {}).get("converged") for r in res.rows.values())
+        if bad:
+            lines += ["", f"{name}: its limit cycle did not converge at {bad} points; no gain "
+                          f"is stated there (blank in the maps, NaN in the table)."]
     retried = [r for r in res.rows.values() if r.get("retried_cold")]
     if retried:
         lines += ["", f"{len(retried)} points were solved again cold after their warm start "

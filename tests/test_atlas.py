@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 import codesign as cd
@@ -113,3 +114,18 @@ def test_a_killed_atlas_resumes_with_every_point_exactly_once(tmp_path, serial_a
     header, rows = serial_atlas[2].table()                      # and nothing lost or changed
     dx = header.index("cycle_displacement_cm")
     assert [float(r[dx]) for r in table[1:]] == pytest.approx([r[dx] for r in rows], rel=1e-9)
+
+
+def test_no_gain_is_stated_over_a_fixed_design_whose_cycle_did_not_converge(serial_atlas):
+    import copy
+    a = copy.deepcopy(serial_atlas[2])
+    idx = sorted(a.rows)[0]
+    a.rows[idx]["fixed"]["paper suboptimal"]["converged"] = False
+    header, rows = a.table()
+    gain = header.index("gain over paper suboptimal cm")
+    assert math.isnan(rows[0][gain]) and not math.isnan(rows[1][gain])
+    assert rows[0][header.index("paper suboptimal converged")] is False
+    Z = a.grid("cycle_displacement_cm", fixed="paper suboptimal")
+    assert math.isnan(Z[idx]) and np.isfinite(Z).sum() == Z.size - 1
+    from codesign.atlas import atlas_markdown
+    assert "did not converge at 1 points" in atlas_markdown(a)
