@@ -190,18 +190,21 @@ class DesignSpace:
         return A, lb, ub
 
     def with_stroke(self, problem, d):
-        """``problem`` with the stroke of design d (its knots; no other change). The knots are
-        checked as fields (within range_deg: d ∈ [0, 1] keeps them there, up to the rounding
-        of lo + (hi − lo)·d, which the clip removes); the limits between the knots are not
-        re-checked here — the NLP's stroke rows hold them on its grid, where an optimiser's
-        point may sit at IPOPT's tolerance."""
+        """``problem`` with the stroke of design d (its knots; no other change). Not validated:
+        an optimiser's point may sit a rounding error outside the range (lo + (hi − lo)·d at
+        d = 1), or between knots at IPOPT's tolerance of a limit, which the NLP's stroke rows
+        hold on its grid; the Stroke's constructor would refuse such a point, so its fields are
+        copied past it (clipping the knots instead changed the solves' paths, measured)."""
         if not self.knots:
             return problem
         import dataclasses
-        lo, hi = problem.stroke.range_deg
-        knots = tuple(float(v) for v in np.clip(self.value(d)[np.array(self.knots)], lo, hi))
-        return dataclasses.replace(problem, stroke=dataclasses.replace(problem.stroke,
-                                                                       knots_deg=knots))
+        knots = tuple(float(v) for v in self.value(d)[np.array(self.knots)])
+        st = problem.stroke
+        new = object.__new__(type(st))
+        for fld in dataclasses.fields(st):
+            object.__setattr__(new, fld.name, getattr(st, fld.name))
+        object.__setattr__(new, "knots_deg", knots)
+        return dataclasses.replace(problem, stroke=new)
 
     def start(self, problem) -> np.ndarray:
         """Scaled d of the problem's own design, clipped into the bounds."""
