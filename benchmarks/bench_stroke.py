@@ -2,10 +2,11 @@
 
     python benchmarks/bench_stroke.py [--knots 12]
 
-1. At the fixed design k+ = 700, k− = 100: the paper's triangle (limit cycle), the triangle with
-   the power stroke in 30 % of the period (limit cycle; power_fraction is not an NLP variable),
-   and the K-knot spline stroke optimised by `solve` from the spline through the triangle's
-   knots (its starting stroke, also simulated).
+1. At the fixed design k+ = 700, k− = 100: the paper's triangle (limit cycle, at N = 400 and at
+   N = 800), the triangle with the power stroke in 30 % of the period (likewise), the power
+   fraction optimised by `solve` from the triangle (max Δx, and min ⟨T²⟩), and the K-knot spline
+   stroke optimised by `solve` from the spline through the triangle's knots (its starting
+   stroke, also simulated).
 2. Co-design of the 8 stiffnesses alone and of the 8 stiffnesses with the K knots, from
    k+ = 700, k− = 100 and the triangle-knot spline: Δx, ⟨T²⟩, verified, iterations, wall time
    (the issue's goal for the joint solve: under 60 s on this machine).
@@ -38,9 +39,18 @@ def main():
                       ("triangle, power_fraction 0.3", base.replace(
                           **{"stroke.power_fraction": 0.3})),
                       (f"spline through the triangle's {K} knots", spline)):
-        lc = limit_cycle(pr, steps_per_cycle=400)
-        rows.append((label, lc.cycle_displacement_cm, lc.torque_cost_N2cm2, "limit cycle", "",
-                     ""))
+        for N in (400, 800) if "triangle" in label else (400,):
+            lc = limit_cycle(pr, steps_per_cycle=N)
+            rows.append((label + ("" if N == 400 else ", N = 800"), lc.cycle_displacement_cm,
+                         lc.torque_cost_N2cm2, "limit cycle", "", ""))
+    for objective in ("max_displacement", "min_torque_cost"):
+        t0 = time.perf_counter()
+        s = cd.solve(base, cd.SolveOptions(free=("stroke.power_fraction",), multistart=0,
+                                           objective=objective))
+        rows.append((f"power_fraction optimised ({objective}): "
+                     f"{s.design['power_fraction']:.4f}", s.cycle_displacement_cm,
+                     s.torque_cost_N2cm2, f"{s.status}, verified {s.verified}",
+                     s.iterations["total"], time.perf_counter() - t0))
     t0 = time.perf_counter()
     s = cd.solve(spline, cd.SolveOptions(free=("stroke.knots_deg",), multistart=0))
     rows.append((f"spline, {K} knots optimised", s.cycle_displacement_cm, s.torque_cost_N2cm2,
@@ -55,12 +65,12 @@ def main():
                      f"{s.status}, verified {s.verified}", s.iterations["total"],
                      time.perf_counter() - t0))
     print(f"reference problem, N = 400; stiffnesses start at k+ = 700, k- = 100; {K} knots")
-    print(f"{'case':<44}{'dx [cm/cycle]':>14}{'<T^2> [N^2cm^2]':>17}  {'status':<34}"
+    print(f"{'case':<56}{'dx [cm/cycle]':>14}{'<T^2> [N^2cm^2]':>17}  {'status':<34}"
           f"{'iter':>6}{'wall [s]':>10}")
     for r in rows:
         it = f"{r[4]}" if r[4] != "" else ""
         wt = f"{r[5]:.1f}" if r[5] != "" else ""
-        print(f"{r[0]:<44}{r[1]:>14.4f}{r[2]:>17.1f}  {r[3]:<34}{it:>6}{wt:>10}")
+        print(f"{r[0]:<56}{r[1]:>14.4f}{r[2]:>17.1f}  {r[3]:<34}{it:>6}{wt:>10}")
 
 
 if __name__ == "__main__":

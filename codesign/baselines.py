@@ -56,8 +56,7 @@ class _ThirdCycle:
         dx = -res.cycle_displacement_cm[2]
         if not self.figures:
             return dx
-        N = res.steps_per_cycle
-        return (dx, float(np.mean(res.trajectory.torque[-N:] ** 2)))
+        return (dx, res.last_cycle_torque_cost_N2cm2)
 
 
 @dataclass(frozen=True)

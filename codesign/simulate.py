@@ -17,9 +17,11 @@ Two paths evaluate the same CasADi functions (:mod:`codesign.stepper`):
    which step and time, and with what residual.
 
 Figures of merit (docs/MODEL.md): net displacement over the run, displacement of every cycle
-(x at cycle ends), third-cycle displacement, torque cost ⟨T²⟩ = mean of T_{n+1}² over the steps
-(the rectangle rule consistent with backward Euler) [N²·cm²], and, on request, the change of the
-figures when the step is halved.
+(x at cycle ends), third-cycle displacement, torque cost ⟨T²⟩ = Σ h_n T_n² / Σ h_n over the steps
+(the rectangle rule consistent with backward Euler; the mean over steps on a uniform grid)
+[N²·cm²], and, on request, the change of the figures when the step is halved. The grid is the
+stroke's (:mod:`codesign.model.stroke`): uniform, or for a triangle with f ≠ ½ two step lengths
+with the reversal on a grid point; a compiled block never spans a change of step length.
 """
 from __future__ import annotations
 
@@ -33,7 +35,7 @@ import numpy as np
 from . import interrupt, resources
 from .cache import DEFAULT
 from .model import build_model, params_from_problem, stroke_grid, structure_key
-from .model.stroke import stroke_function
+from .model.stroke import cycle_steps, stroke_function, time_mean
 from .problem import Problem
 from .stepper import Stepper
 
@@ -89,7 +91,8 @@ class SimulationResult:
         mean over every simulated step, the start-up from the straight limb included."""
         if not self.success:
             return math.nan
-        return float(np.mean(self.trajectory.torque[-self.steps_per_cycle:] ** 2))
+        N = self.steps_per_cycle
+        return time_mean(self.trajectory.torque[-N:] ** 2, self.trajectory.t[-N - 1:])
 
     def summary(self) -> dict:
         """The JSON summary (no trajectory), as ``summary.json`` holds it."""
@@ -142,15 +145,17 @@ def speed_limits(problem) -> np.ndarray:
     return np.r_[20 * w * L, np.full(problem.mechanism.links - 1, 100 * w)]
 
 
-def _march(stp: Stepper, sim, t, phi, h, p, y0, stroke, vmax=None) -> dict:
-    """Implicit-Euler steps over the grid (t, φ1): compiled blocks, each step's residual
-    checked, recovery at the first that misses the tolerance (module docstring)."""
+def _march(stp: Stepper, sim, t, phi, hs, p, y0, stroke, vmax=None) -> dict:
+    """Implicit-Euler steps over the grid (t, φ1) with step lengths hs (K,): compiled blocks of
+    one step length, each step's residual checked, recovery at the first that misses the
+    tolerance (module docstring)."""
     K, ny = len(t) - 1, stp.model.ny
     Y = np.full((K + 1, ny), np.nan)
     V = np.full((K + 1, ny), np.nan)
     TQ = np.full(K + 1, np.nan)
     Y[0] = y0
-    rates = np.diff(phi) / h
+    rates = np.diff(phi) / hs
+    change = np.r_[np.flatnonzero(hs[1:] != hs[:-1]) + 1, K]     # where the step length changes
     v_last, rate_last = np.zeros(ny), rates[0]
     recovered: list[int] = []
     max_res = 0.0
@@ -160,9 +165,10 @@ def _march(stp: Stepper, sim, t, phi, h, p, y0, stroke, vmax=None) -> dict:
     while k < K:
         interrupt.check()
         i0 = np.minimum(np.arange(k, k + B), K - 1)   # past the end: repeat the last step (ignored)
+        h = hs[k]
         ys, vs, res, tq = stp.fast_block(Y[k], v_last, rate_last,
                                          np.vstack([phi[i0], phi[i0 + 1]]), h, p)
-        lim = min(B, K - k)
+        lim = min(B, K - k, int(change[np.searchsorted(change, k, side="right")]) - k)
         good = (res[:lim] <= sim.newton_tol) & np.all(np.isfinite(ys[:lim]), axis=1)
         if vmax is not None:                  # a spurious root far beyond physical speeds
             good &= np.all(np.abs(vs[:lim]) <= vmax, axis=1)
@@ -177,7 +183,7 @@ def _march(stp: Stepper, sim, t, phi, h, p, y0, stroke, vmax=None) -> dict:
             continue
         # step k+1 missed the tolerance on the fast path: recover it
         r_fast = float(res[n_ok])
-        out = stp.robust_step(Y[k], v_last * (rates[k] / rate_last), t[k], h, p, stroke,
+        out = stp.robust_step(Y[k], v_last * (rates[k] / rate_last), t[k], hs[k], p, stroke,
                               max_depth=sim.max_subdivisions, vmax=vmax)
         if out is None:
             failed = k + 1
@@ -215,13 +221,12 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     stp = stepper(problem, cache)
     ny = stp.model.ny
     p = params_from_problem(problem) if p is None else np.asarray(p, float)
-    T_period = problem.stroke.period_s
     t, phi = stroke_grid(problem, N, C)
     K = len(t) - 1
-    h = T_period / N
+    hs = np.tile(cycle_steps(problem.stroke, N), C)
     stroke = stroke_function(problem.stroke)      # φ1(t) between grid points (substeps)
 
-    m = _march(stp, sim, t, phi, h, p, np.zeros(ny) if y0 is None else np.asarray(y0, float),
+    m = _march(stp, sim, t, phi, hs, p, np.zeros(ny) if y0 is None else np.asarray(y0, float),
                stroke, speed_limits(problem))
     Y, V, TQ, recovered, max_res, failed, r_fast = (m[k] for k in (
         "Y", "V", "TQ", "recovered", "max_res", "failed", "r_fast"))
@@ -242,7 +247,7 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
            f"{len(recovered)} needed recovery")
     result = SimulationResult(
         True, "ok", msg, C, N, float(Y[-1, 0] - Y[0, 0]), cyc,
-        cyc[2] if len(cyc) >= 3 else math.nan, float(np.mean(TQ[1:] ** 2)),
+        cyc[2] if len(cyc) >= 3 else math.nan, time_mean(TQ[1:] ** 2, t),
         tuple(recovered), 0, max_res, wall, traj, problem=problem, provenance=provenance())
     if halving:
         fine = simulate(problem, steps_per_cycle=2 * N, cycles=C, y0=y0, p=p, cache=cache)
@@ -322,7 +327,7 @@ def limit_cycle(problem: Problem, *, steps_per_cycle: int | None = None, y0=None
         if dq <= tol and dd <= tol:
             break
     converged = dq <= tol and dd <= tol
-    t2_last = float(np.mean(tr.torque[-N:] ** 2))
+    t2_last = time_mean(tr.torque[-N:] ** 2, tr.t[-N - 1:])
     msg = (f"cycle repeated after {done} cycles (Δq {dq:.1e} rad, Δ(Δx) {dd:.1e} cm)"
            if converged else f"cycle did not repeat to {tol:g} within {max_cycles} cycles "
                              f"(last Δq {dq:.1e} rad, Δ(Δx) {dd:.1e} cm)")

@@ -30,7 +30,7 @@ def test_fixed_design_cycle_equals_simulator_limit_cycle(reference, km):
     # start Newton away from the simulated cycle, so the agreement is not by construction
     w, r, _, lu = eq.solve_cycle(np.zeros(0), w0 + 1e-3 * np.sin(np.arange(w0.size)))
     assert lu is not None and r <= 1e-9
-    dx, T2 = eq.figures(w, eq.residual(w, np.zeros(0))[1])
+    dx, T2 = eq.figures(w, eq.residual(w, np.zeros(0))[1], np.zeros(0))
     assert dx == pytest.approx(lc.cycle_displacement_cm, rel=1e-6)
     assert T2 == pytest.approx(lc.torque_cost_N2cm2, rel=1e-6)
 
@@ -48,7 +48,7 @@ def test_adjoint_gradient_matches_finite_differences(reference):
     def figures_at(dd):
         ww, rr, _, ok = eq.solve_cycle(dd, w)
         assert ok is not None and rr <= 1e-9
-        return np.array(eq.figures(ww, eq.residual(ww, dd)[1]))
+        return np.array(eq.figures(ww, eq.residual(ww, dd)[1], dd))
     for j in range(space.size):
         e = np.zeros(space.size)
         e[j] = 1e-5

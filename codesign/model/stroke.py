@@ -17,8 +17,19 @@ knots φ1(j/K) = knots_deg[j], j = 0..K−1, at equally spaced phases (SciPy's `
 ``bc_type="periodic"``). It is linear in the knots: on a grid of phases, φ1 = B · knots with a
 fixed (n, K) matrix B (:func:`spline_basis`), which is how the co-design NLP moves the stroke.
 
-Grids: ``stroke_grid`` evaluates the stroke at t_k = k T/N from the integer phase (k mod N)/N, so
-that with N even the triangle's reversal falls on a grid point and its rates are exact.
+Grids. The spline and the paper's triangle (f = ½) are sampled on the uniform grid
+t_k = k T/N from the integer phase (k mod N)/N, so that with N even the triangle's reversal falls
+on a grid point and its rates are exact. A triangle with f ≠ ½ is sampled on the grid whose
+reversal is a grid point as well: N/2 steps of h₁ = f T/(N/2) on the power stroke and N/2 of
+h₂ = (1 − f) T/(N/2) on the recovery, so φ1_k = A k/(N/2) rises (and falls) by the same angle
+each step and every rate is exact. On the uniform grid the reversal falls between grid points
+for most f, the grid's swept angle falls short of A by up to A/(N f), and the figures zigzag by
+~1 % with a period of 2/N in f (measured at N = 400 around f = 0.35: Δx 3.928…3.963 cm/cycle),
+which a gradient-based optimiser over f would chase; on this grid the figures are smooth in f
+(the step lengths are affine in f and the angles do not move), and the power fraction is a
+co-design variable like any other (:mod:`codesign.nlp.design`). Time averages on a grid are
+step-weighted: ⟨T²⟩ = Σ_k h_k T_k² / Σ_k h_k (:func:`time_mean`), the mean over steps on the
+uniform grid.
 """
 from __future__ import annotations
 
@@ -58,14 +69,52 @@ def stroke_function(stroke):
     return phi
 
 
-def stroke_grid(problem, steps_per_cycle: int, cycles: int):
-    """Times [s] and stroke angles [rad] on the uniform grid t_k = k T/N, k = 0..cycles·N.
+def warped(stroke, steps_per_cycle: int) -> bool:
+    """Whether the stroke is sampled on the reversal-aligned grid (a triangle with f ≠ ½)."""
+    return stroke.shape == "triangle" and stroke.power_fraction != 0.5
 
-    With N even the triangle's reversals (f = ½) fall on grid points, so (φ1_{k+1} − φ1_k)/h is
-    exactly ±2A/T. Each cycle repeats the first exactly.
-    """
-    T = problem.stroke.period_s
-    k = np.arange(cycles * steps_per_cycle + 1)
-    t = k * (T / steps_per_cycle)
-    one = stroke_at_phase(problem.stroke, np.arange(steps_per_cycle) / steps_per_cycle)
-    return t, np.append(np.tile(one, cycles), one[0])     # evaluated from the integer phase
+
+def cycle_steps(stroke, steps_per_cycle: int) -> np.ndarray:
+    """The step lengths h_k [s] of one cycle, k = 1..N (module docstring)."""
+    N, T = steps_per_cycle, stroke.period_s
+    if not warped(stroke, N):
+        return np.full(N, T / N)
+    n1, f = N // 2, stroke.power_fraction
+    return np.r_[np.full(n1, f * T / n1), np.full(N - n1, (1.0 - f) * T / (N - n1))]
+
+
+def cycle_grid(stroke, steps_per_cycle: int):
+    """Times t_0..t_N [s] and φ1 [rad] of one cycle on the stroke's grid (module docstring)."""
+    N, T = steps_per_cycle, stroke.period_s
+    if not warped(stroke, N):
+        t = np.arange(N + 1) * (T / N)
+        one = stroke_at_phase(stroke, np.arange(N) / N)
+        return t, np.append(one, one[0])
+    n1, A = N // 2, np.deg2rad(stroke.amplitude_deg)
+    k = np.arange(N + 1)
+    t = np.r_[0.0, np.cumsum(cycle_steps(stroke, N))]
+    t[n1], t[N] = stroke.power_fraction * T, T          # the reversal and the period, exactly
+    phi = np.where(k <= n1, A * k / n1, A * (N - k) / (N - n1))
+    return t, phi
+
+
+def stroke_grid(problem, steps_per_cycle: int, cycles: int):
+    """Times [s] and stroke angles [rad] on the stroke's grid over ``cycles`` cycles,
+    k = 0..cycles·N (module docstring). Each cycle repeats the first exactly."""
+    T, N = problem.stroke.period_s, steps_per_cycle
+    t1, phi1 = cycle_grid(problem.stroke, N)
+    if not warped(problem.stroke, N):
+        k = np.arange(cycles * N + 1)
+        return k * (T / N), np.append(np.tile(phi1[:-1], cycles), phi1[0])
+    t = np.concatenate([c * T + t1[:-1] for c in range(cycles)] + [[cycles * T]])
+    return t, np.append(np.tile(phi1[:-1], cycles), phi1[0])
+
+
+def time_mean(values, t) -> float:
+    """The time average of per-step values (step k ends at t_k) over the grid t: Σ h_k v_k / Σ h_k,
+    the plain mean on a uniform grid."""
+    values = np.asarray(values, float)
+    h = np.diff(np.asarray(t, float))
+    if np.allclose(h, h[0], rtol=1e-12, atol=0.0):
+        return float(np.mean(values))
+    return float(h @ values / h.sum())

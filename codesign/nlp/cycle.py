@@ -8,13 +8,15 @@ contact of the model stops a joint at its limit; the bound is never active at a 
 cycle). Equations C(w, d) = 0:
 
     x_0 = 0
-    Y_k − Y_{k−1} − h σ∘Vs_k = 0                       k = 1..N   (implicit Euler)
-    R(Y_k, σ∘Vs_k, φ1_k, Δφ1_k/h, p(d)) = 0            k = 1..N   (quasi-static balance)
+    Y_k − Y_{k−1} − h_k σ∘Vs_k = 0                     k = 1..N   (implicit Euler)
+    R(Y_k, σ∘Vs_k, φ1_k, Δφ1_k/h_k, p(d)) = 0          k = 1..N   (quasi-static balance)
     q_N − q_0 = 0                                                 (periodicity)
 
 These are exactly the simulator's step equations (same CasADi ``residual``), so at a fixed design
 the solution is the simulator's limit cycle on the same grid. Figures: displacement per cycle
-Δx = x_N [cm] and ⟨T²⟩ = (1/N) Σ T_k² [N²·cm²].
+Δx = x_N [cm] and ⟨T²⟩ = Σ (h_k/T) T_k² [N²·cm²] (1/N Σ T_k² on a uniform grid). The grid is the
+stroke's (:mod:`codesign.model.stroke`); its step lengths h_k are inputs of each step, and move
+with the design when the triangle's power fraction is free.
 
 The equations are evaluated step-wise: one SX function per step, mapped over the N steps and
 compiled; its small dense Jacobian blocks are scattered into a sparse Jacobian (fixed pattern).
@@ -79,8 +81,6 @@ class _CycleFunctions:
         self.model = model = build_model(problem)
         ny, m = model.ny, model.ny - 1
         self.layout = CycleLayout(ny, N)
-        self.t = t = stroke_grid(problem, N, 1)[0]    # (φ1 itself: per problem, CycleEquations)
-        self.h = h = t[1] - t[0]
         st = problem.stroke                      # the scale of stroke speeds: the triangle's
         swing = st.amplitude_deg if st.shape == "triangle" else st.range_deg[1] - st.range_deg[0]
         omega = 2 * np.deg2rad(swing) / st.period_s
@@ -96,41 +96,44 @@ class _CycleFunctions:
         npar = model.layout.size
 
         yp, y, vs = (ca.SX.sym(n, ny) for n in ("yp", "y", "vs"))
-        p, ph, rt = ca.SX.sym("p", npar), ca.SX.sym("ph"), ca.SX.sym("rt")
+        p, php, ph, h = (ca.SX.sym(n) if n != "p" else ca.SX.sym(n, npar)
+                         for n in ("p", "php", "ph", "h"))
         v = ca.DM(self.vscale) * vs
-        g = ca.vertcat(y - yp - h * v, model.residual(y, v, ph, rt, p))
-        T = model.torque(y, v, ph, rt, p)
-        ins = [yp, y, vs, p, ph, rt]
+
+        def equations(php, ph, h, p):         # step k: implicit Euler and the balance, torque
+            rt = (ph - php) / h
+            return (ca.vertcat(y - yp - h * v, model.residual(y, v, ph, rt, p)),
+                    model.torque(y, v, ph, rt, p))
+        g, T = equations(php, ph, h, p)
+        ins = [yp, y, vs, p, php, ph, h]
         self.step = ca.Function("cycle_step", ins, [g, T],
-                                ["yp", "y", "vs", "p", "phi1", "rate"], ["g", "T"])
+                                ["yp", "y", "vs", "p", "phi_prev", "phi1", "h"], ["g", "T"])
         # the design reaches the step through the model inputs (design.ModelInputs): p, the
-        # same at every step, with dp/dd (npar, nd); and the stroke (φ1_k, rate_k), per step,
-        # with du_k/dd (2, nd), an input of each step. Both maps are affine in d.
+        # same at every step, with dp/dd (npar, nd); and u_k = (φ1_{k−1}, φ1_k, h_k), per step,
+        # with du_k/dd (3, nd), an input of each step. Both maps are affine in d.
         nd = space.size
         dp_dd = ca.DM(space.dp_dd)                                      # (npar, nd)
-        du = ca.SX.sym("du", 2, nd)
+        du = ca.SX.sym("du", 3, nd)
+        u = ca.vertcat(php, ph, h)
 
         def d_of(expr):                       # ∂expr/∂d through p and the stroke
             return (ca.mtimes(ca.jacobian(expr, p), dp_dd)
-                    + ca.mtimes(ca.jacobian(expr, ca.vertcat(ph, rt)), du))
+                    + ca.mtimes(ca.jacobian(expr, u), du))
         jac = [ca.jacobian(g, a) for a in (yp, y, vs)] + [d_of(g)] + [
             ca.jacobian(T, a) for a in (y, vs)] + [d_of(T)]
         # dense outputs: the blocks are scattered into the sparse Jacobian by position, and a
         # dense DM converts to numpy in one copy (a sparse one element by element)
         self.step_jac = ca.Function("cycle_step_jac", ins + [du],
                                     [g, T] + [ca.densify(j) for j in jac])
-        # second derivatives of ℓ_k = c T_k² / N − λ_kᵀ g_k in z_k = (yp, y, vs, d), for the
-        # exact reduced Hessian (the inputs are affine in d: ∂²/∂d² through them only)
+        # second derivatives of ℓ_k = c (h_k/T) T_k² − λ_kᵀ g_k in z_k = (yp, y, vs, d), for
+        # the exact reduced Hessian (the inputs are affine in d: ∂²/∂d² through them only)
         dd = ca.SX.sym("dd", nd)
         lam = ca.SX.sym("lam", 2 * ny)
         cw = ca.SX.sym("c")
-        pe = p + ca.mtimes(dp_dd, dd)
-        ue = ca.vertcat(ph, rt) + ca.mtimes(du, dd)
-        ve = ca.DM(self.vscale) * vs
-        ge = ca.vertcat(y - yp - h * ve, model.residual(y, ve, ue[0], ue[1], pe))
-        Te = model.torque(y, ve, ue[0], ue[1], pe)
+        ue = u + ca.mtimes(du, dd)
+        ge, Te = equations(ue[0], ue[1], ue[2], p + ca.mtimes(dp_dd, dd))
         z = ca.vertcat(yp, y, vs, dd)
-        ell = cw * Te ** 2 / N - ca.dot(lam, ge)
+        ell = cw * ue[2] / st.period_s * Te ** 2 - ca.dot(lam, ge)
         Hz = ca.substitute(ca.hessian(ell, z)[0], dd, ca.DM.zeros(nd))
         self.step_hess = ca.Function("cycle_step_hess", ins + [du, lam, cw], [ca.densify(Hz)])
         self._map = native(self.step.map(N))
@@ -192,32 +195,39 @@ class CycleEquations:
                space.to_p_units.tobytes(), (space.hi - space.lo).tobytes())
         fns = (cache or DEFAULT).get(key, lambda: _CycleFunctions(problem, space, int(N)))
         self.__dict__.update(vars(fns))
-        # the stroke on the grid is this problem's (the cached functions take φ1 as an input)
+        # the grid and the stroke on it are this problem's (the cached functions take them as
+        # inputs): φ1 = phi0 + stroke_B · d, step lengths h = h0 + steps_B · d
         t, phi = stroke_grid(problem, int(N), 1)
-        self.t, self.phi0 = t, space.stroke_fixed(t, phi)    # φ1 = phi0 + stroke_B · d
+        self.period_s = problem.stroke.period_s
+        self.phi0 = space.stroke_fixed(t, phi)
         self.stroke_B = space.stroke_columns(t)              # once: a spline fit costs ~1 ms
-        self.stroke_rows = space.stroke_constraints(t)       # (A, lb, ub) or None
+        self.h0, self.steps_B = space.steps(problem.stroke, int(N))
+        self.stroke_rows = space.stroke_constraints(t, self.h0)   # (A, lb, ub) or None
 
     def inputs(self, d):
         """The model inputs of scaled design d on this grid (:class:`design.ModelInputs`)."""
         d = np.asarray(d, float)
         return ModelInputs(self.space.p_of(d), self.phi0 + self.stroke_B @ d, self.space.dp_dd,
-                           self.stroke_B)
+                           self.stroke_B, self.h0 + self.steps_B @ d, self.steps_B)
+
+    def times(self, d) -> np.ndarray:
+        """The grid t_0..t_N [s] of design d (it moves with the power fraction)."""
+        return np.r_[0.0, np.cumsum(self.inputs(d).h)]
 
     def _args(self, w, d, with_du: bool = False):
         """The mapped step function's inputs at (w, d): states, velocities, p per step, the
-        stroke (φ1_k, rate_k) per step and, for derivatives, du_k/dd per step (2, N·nd)."""
+        stroke u_k = (φ1_{k−1}, φ1_k, h_k) per step and, for derivatives, du_k/dd per step
+        (3, N·nd)."""
         L = self.layout
         Y, Vs = L.Y(w), L.Vs(w)
         u = self.inputs(d)
         P = np.repeat(np.asarray(u.p, float).reshape(-1, 1), self.N, axis=1)
-        rates = np.diff(u.phi) / self.h
-        args = (Y[:-1].T, Y[1:].T, Vs.T, P, u.phi[1:][None, :], rates[None, :])
+        args = (Y[:-1].T, Y[1:].T, Vs.T, P, u.phi[:-1][None, :], u.phi[1:][None, :],
+                u.h[None, :])
         if not with_du:
             return args
-        drate = np.diff(u.dphi_dd, axis=0) / self.h                     # (N, nd)
-        du = np.stack([u.dphi_dd[1:], drate], axis=1)                   # (N, 2, nd)
-        return args + (du.transpose(1, 0, 2).reshape(2, -1),)
+        du = np.stack([u.dphi_dd[:-1], u.dphi_dd[1:], u.dh_dd], axis=1)   # (N, 3, nd)
+        return args + (du.transpose(1, 0, 2).reshape(3, -1),)
 
     # -- evaluation --------------------------------------------------------------------
     def residual(self, w, d):
@@ -260,21 +270,26 @@ class CycleEquations:
         return bool(np.all(np.abs(self.layout.Vs(w)) <= self.vs_bound) and
                     np.all(np.abs(self.layout.Y(w)[:, 1:]) <= self.q_bound))
 
-    def figures(self, w, T):
-        """Displacement per cycle [cm] and ⟨T²⟩ [N²·cm²]."""
-        return float(self.layout.Y(w)[-1, 0]), float(np.mean(T ** 2))
+    def weights(self, d) -> np.ndarray:
+        """h_k / T: ⟨T²⟩ = Σ_k (h_k/T) T_k² (1/N on a uniform grid)."""
+        return self.inputs(d).h / self.period_s
 
-    def figure_gradients(self, w, T, Tjac):
+    def figures(self, w, T, d):
+        """Displacement per cycle [cm] and ⟨T²⟩ [N²·cm²] (step-weighted) of the cycle w, T of
+        design d (the grid's step lengths may move with d)."""
+        return float(self.layout.Y(w)[-1, 0]), float(self.weights(d) @ T ** 2)
+
+    def figure_gradients(self, w, T, Tjac, d):
         """∂(Δx, ⟨T²⟩)/∂w (2 × nw) and ∂/∂d (2 × nd)."""
         L, N, ny = self.layout, self.N, self.layout.ny
         Ty, Tvs, Td = Tjac
         gw = np.zeros((2, L.size))
         gw[0, L.y_index(N, 0)] = 1.0
-        c = (2.0 / N) * T
+        c = 2.0 * self.weights(d) * T
         gw[1, L.nY - ny * N:L.nY] += (c[:, None] * Ty).ravel()      # states Y_1..Y_N
         gw[1, L.nY:] += (c[:, None] * Tvs).ravel()
         gd = np.zeros((2, self.space.size))
-        gd[1] = c @ Td
+        gd[1] = c @ Td + (T ** 2 / self.period_s) @ self.steps_B
         return gw, gd
 
     # -- initial guess from the simulator ------------------------------------------------
@@ -344,7 +359,7 @@ class CycleEquations:
         converged cycle w with factorised Jacobian ``lu``: dF/dd = ∂F/∂d − λᵀ ∂C/∂d,
         (∂C/∂w)ᵀ λ = ∂F/∂w."""
         C, T, J, Jd, Tjac = self.jacobian(w, d)
-        gw, gd = self.figure_gradients(w, T, Tjac)
+        gw, gd = self.figure_gradients(w, T, Tjac, d)
         lam = np.vstack([lu.solve(gw[i], trans="T") for i in range(2)])
         grad = gd - lam @ Jd
-        return np.array(self.figures(w, T)), grad, lam
+        return np.array(self.figures(w, T, d)), grad, lam

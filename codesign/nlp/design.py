@@ -8,6 +8,14 @@ joint) or one per passive joint (a list field). The optimiser sees d ∈ [0, 1]^
 so a unit step means the same fraction of every range (the stiffness range is 700 N·cm/rad, the
 velocities O(10)); without this scaling IPOPT's regularised steps mix units and diverge.
 The parameter vector of the model is p(d) = p_fixed + S value with a 0/1 matrix S.
+
+The stroke moves with two kinds of variable: the spline's knots (φ1 on the grid = B · knots,
+linear) and the triangle's power fraction f, which moves the grid instead: on the
+reversal-aligned grid of :mod:`codesign.model.stroke` the angles φ1_k = A k/(N/2) stay and the
+step lengths h_k = f T/(N/2) (power) and (1 − f) T/(N/2) (recovery) are affine in f
+(:meth:`DesignSpace.steps`); sampling the triangle on a fixed uniform grid instead makes the
+figures zigzag in f. The rate limit A/(f T) ≤ max rate and A/((1 − f) T) ≤ max rate is a bound
+on f; every step's rate is one of those two.
 """
 from __future__ import annotations
 
@@ -23,14 +31,17 @@ from ..validate import ProblemError
 @dataclass(frozen=True)
 class ModelInputs:
     """What a design sets in the model, named: ``p`` (npar,), the parameter vector constant
-    over the cycle (:class:`codesign.model.ParamLayout`), and ``phi`` (N+1,), the stroke angle
-    φ1 at t_0..t_N [rad]; with their derivatives in the scaled design, ``dp_dd`` (npar, nd) and
-    ``dphi_dd`` (N+1, nd). Both maps are affine in d (their second derivatives are zero, which
-    the exact Hessians of :mod:`codesign.nlp.cycle` rely on)."""
+    over the cycle (:class:`codesign.model.ParamLayout`), ``phi`` (N+1,), the stroke angle
+    φ1 at t_0..t_N [rad], and ``h`` (N,), the step lengths [s]; with their derivatives in the
+    scaled design, ``dp_dd`` (npar, nd), ``dphi_dd`` (N+1, nd) and ``dh_dd`` (N, nd). The maps
+    are affine in d (their second derivatives are zero, which the exact Hessians of
+    :mod:`codesign.nlp.cycle` rely on)."""
     p: np.ndarray
     phi: np.ndarray
     dp_dd: np.ndarray
     dphi_dd: np.ndarray
+    h: np.ndarray
+    dh_dd: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -43,7 +54,7 @@ class FreeField:
     unit: str
     to_p_units: float
     default_bounds: tuple
-    moves: str = "p"        # "p": a block of the parameter vector; "stroke": φ1 on the grid
+    moves: str = "p"        # "p": a block of p; "stroke": the knots; "fraction": the triangle's f
 
 
 FREE_FIELDS = {
@@ -53,6 +64,8 @@ FREE_FIELDS = {
     "design.theta_low_deg": FreeField("theta_low", "deg", np.pi / 180, (-90.0, 0.0)),
     # the spline stroke's knots; their bounds are further limited to the problem's range_deg
     "stroke.knots_deg": FreeField("knots_deg", "deg", np.pi / 180, (-360.0, 360.0), "stroke"),
+    # the triangle's share of the period on the power stroke; bounds further limited by the rate
+    "stroke.power_fraction": FreeField("power_fraction", "-", 1.0, (0.05, 0.95), "fraction"),
 }
 
 
@@ -71,6 +84,8 @@ class DesignSpace:
     knots: tuple = ()       # indices of the variables that are stroke knots (in knot order)
     period_s: float = 1.0   # the stroke's period (phases of the grid)
     stroke_limits: tuple = (0.0, 0.0, 0.0)   # range lo, hi [rad] and rate limit [rad/s]
+    fraction: int = -1      # index of the power-fraction variable, −1 when f is not free
+    amplitude: float = 0.0  # the triangle's amplitude A [rad] (for f)
 
     @property
     def size(self) -> int:
@@ -88,12 +103,28 @@ class DesignSpace:
         p = params_from_problem(problem)
         spring = SPRINGS[problem.design.spring]
         names, fields, lo, hi, cols, conv, uniform = [], [], [], [], [], [], []
-        knots = []
+        knots, fraction = [], -1
         st = problem.stroke
         for f in free:
             _check_free(f, spring, problem)
             spec = FREE_FIELDS[f]
             b_lo, b_hi = options.bounds[f]
+            if spec.moves == "fraction":      # within the rate limit: A/(f T) ≤ max rate
+                f_min = st.amplitude_deg / (st.period_s * st.rate_limit_deg_s)
+                fraction = len(names)
+                names.append(spec.block)
+                fields.append(f)
+                lo.append(max(b_lo, f_min))
+                hi.append(min(b_hi, 1.0 - f_min))
+                cols.append(np.zeros(layout.size))
+                conv.append(1.0)
+                uniform.append(True)
+                if lo[-1] >= hi[-1]:
+                    raise ProblemError(
+                        f"stroke.max_rate_deg_s: {st.rate_limit_deg_s:g} deg/s leaves no power "
+                        f"fraction within the bounds [{b_lo:g}, {b_hi:g}] (needs at least "
+                        f"{2 * st.amplitude_deg / st.period_s:g} deg/s, the symmetric triangle)")
+                continue
             if spec.moves == "stroke":        # one variable per knot, within the body's range
                 r_lo, r_hi = max(b_lo, st.range_deg[0]), min(b_hi, st.range_deg[1])
                 for j in range(len(st.knots_deg)):
@@ -126,7 +157,8 @@ class DesignSpace:
                   np.deg2rad(st.rate_limit_deg_s))
         return DesignSpace(tuple(names), tuple(fields), np.array(lo, float), np.array(hi, float),
                            S, np.array(conv, float), p, tuple(uniform), dict(spring.tied),
-                           tuple(knots), float(st.period_s), limits)
+                           tuple(knots), float(st.period_s), limits, fraction,
+                           float(np.deg2rad(st.amplitude_deg)))
 
     # --- maps --------------------------------------------------------------------------
     def value(self, d):
@@ -172,18 +204,36 @@ class DesignSpace:
         k = np.array(self.knots)
         return self._basis(t) @ (self.to_p_units[k] * self.lo[k])
 
-    def stroke_constraints(self, t):
+    def steps(self, stroke, N: int):
+        """(h0, steps_B): the step lengths of the grid, h = h0 + steps_B · d [s] (affine in d).
+        Fixed unless the power fraction is free; then the reversal-aligned grid of
+        :mod:`codesign.model.stroke`, h_k = f T/(N/2) on the power stroke and (1 − f) T/(N/2) on
+        the recovery, with f = lo + (hi − lo) d_f."""
+        from ..model.stroke import cycle_steps
+        h0 = cycle_steps(stroke, N)
+        B = np.zeros((N, self.size))
+        if self.fraction < 0:
+            return h0, B
+        i, n1, T = self.fraction, N // 2, stroke.period_s
+        w = np.r_[np.full(n1, T / n1), np.full(N - n1, -T / (N - n1))]    # dh_k/df
+        h0 = np.r_[np.full(n1, self.lo[i] * T / n1), np.full(N - n1, (1 - self.lo[i]) * T /
+                                                             (N - n1))]
+        B[:, i] = w * (self.hi[i] - self.lo[i])
+        return h0, B
+
+    def stroke_constraints(self, t, h):
         """(A, lb, ub): the stroke's limits at every grid point as linear rows in d —
-        range lo ≤ φ1(t_k) ≤ hi for k = 0..N−1, and |φ1(t_{k+1}) − φ1(t_k)|/h ≤ the rate limit for
-        k = 0..N−1 (the last step wraps to the next cycle). None when no knot is free."""
+        range lo ≤ φ1(t_k) ≤ hi for k = 0..N−1, and |φ1(t_{k+1}) − φ1(t_k)|/h_k ≤ the rate limit
+        for k = 0..N−1 (the last step wraps to the next cycle). None when no knot is free (the
+        power fraction's rate limit is its bounds)."""
         if not self.knots:
             return None
         t = np.asarray(t, float)
         B, f = self.stroke_columns(t), self.stroke_fixed(t, None)
-        h = t[1] - t[0]
+        h = np.asarray(h, float)[:, None]
         lo, hi, rmax = self.stroke_limits
         R = (B[1:] - B[:-1]) / h
-        fr = (f[1:] - f[:-1]) / h
+        fr = (f[1:] - f[:-1]) / h[:, 0]
         A = np.vstack([B[:-1], R])
         lb = np.r_[lo - f[:-1], -rmax - fr]
         ub = np.r_[hi - f[:-1], rmax - fr]
@@ -195,15 +245,18 @@ class DesignSpace:
         d = 1), or between knots at IPOPT's tolerance of a limit, which the NLP's stroke rows
         hold on its grid; the Stroke's constructor would refuse such a point, so its fields are
         copied past it (clipping the knots instead changed the solves' paths, measured)."""
-        if not self.knots:
+        if not self.knots and self.fraction < 0:
             return problem
         import dataclasses
-        knots = tuple(float(v) for v in self.value(d)[np.array(self.knots)])
         st = problem.stroke
         new = object.__new__(type(st))
         for fld in dataclasses.fields(st):
             object.__setattr__(new, fld.name, getattr(st, fld.name))
-        object.__setattr__(new, "knots_deg", knots)
+        if self.knots:
+            knots = tuple(float(v) for v in self.value(d)[np.array(self.knots)])
+            object.__setattr__(new, "knots_deg", knots)
+        if self.fraction >= 0:
+            object.__setattr__(new, "power_fraction", float(self.value(d)[self.fraction]))
         return dataclasses.replace(problem, stroke=new)
 
     def start(self, problem) -> np.ndarray:
@@ -214,6 +267,9 @@ class DesignSpace:
         for j in range(self.size):
             if j in self.knots:
                 val.append(knots[self.knots.index(j)])
+                continue
+            if j == self.fraction:
+                val.append(problem.stroke.power_fraction)
                 continue
             idx = int(np.argmax(self.S[:, j]))
             val.append(p[idx] / self.to_p_units[j])
@@ -237,18 +293,15 @@ class DesignSpace:
         return {n: float(v) for n, v in zip(self.names, self.value(d))}
 
 
-POWER_FRACTION_NOT_FREE = (
-    "codesign.free: stroke.power_fraction is not a co-design variable yet (the triangle is not "
-    "linear in it); sweep it (codesign sweep --param stroke.power_fraction), or free the stroke "
-    "as a spline: stroke.shape: spline, stroke.knots_deg: [...], --free stroke.knots_deg")
-
-
 def _check_free(f: str, spring, problem=None) -> None:
     """A one-line error when the spring type (or the stroke's shape) cannot free field ``f``."""
-    if f == "stroke.power_fraction":
-        raise ProblemError(POWER_FRACTION_NOT_FREE)
     if f not in FREE_FIELDS:
         raise ProblemError(f"--free {f}: must be one of {', '.join(FREE_FIELDS)}")
+    if FREE_FIELDS[f].moves == "fraction":
+        if problem is not None and problem.stroke.shape != "triangle":
+            raise ProblemError(f"--free {f}: needs stroke.shape: triangle (a spline's timing "
+                               f"is its knots: --free stroke.knots_deg)")
+        return
     if FREE_FIELDS[f].moves == "stroke":
         if problem is not None and problem.stroke.shape != "spline":
             raise ProblemError(f"--free {f}: needs stroke.shape: spline with stroke.knots_deg "

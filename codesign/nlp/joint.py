@@ -2,10 +2,12 @@
 
 Variables, a named layout (:class:`JointLayout`): the cycle's states Y (ny × (N+1)), scaled
 velocities Vs (ny × N), the scaled design d (nd), and — when the objective needs it
-(:meth:`codesign.nlp.objectives.Objective.needs_torque_sum`) — a running sum S (N) of T_k²/N.
+(:meth:`codesign.nlp.objectives.Objective.needs_torque_sum`) — a running sum S (N) of (h_k/T) T_k².
 Constraints: the cycle equations C(w, d) = 0 of :mod:`codesign.nlp.cycle` (the same CasADi step
-function the simulator's residual is built from), S_k − S_{k−1} − T_k²/N = 0 (S_0 = 0) when S is
-carried, and the objective's inequality g(Δx, ⟨T²⟩) ≤ bound. Bounds: d ∈ [0, 1], the cycle's
+function the simulator's residual is built from), S_k − S_{k−1} − (h_k/T) T_k² = 0 (S_0 = 0) when S is
+carried, the stroke's range and rate rows (knots free), |T_k| ≤ ``stroke.max_torque_Ncm`` at
+every grid point when the problem sets a torque limit (the feasible path does not see it: this
+stage is the one that holds it), and the objective's inequality g(Δx, ⟨T²⟩) ≤ bound. Bounds: d ∈ [0, 1], the cycle's
 |Vs| and |q| bounds of :class:`CycleEquations` (they keep trial points out of the saturated regime).
 
 It is started from the feasible-path optimum with multipliers from the adjoints, so IPOPT's KKT
@@ -78,7 +80,7 @@ def joint_key(eq: CycleEquations, problem, objective, ipopt_opts: dict):
 def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     """The joint NLP as an IPOPT solver over MX (construction ~0.5 s; an SX expansion with the
     exact Hessian took 12 s). Parameters P = (p_fixed, figure scales (2), bound, the stroke φ1 on
-    the grid), so one solver serves every numeric variant of the problem (drag, depth, budget,
+    the grid, the grid's step lengths), so one solver serves every numeric variant of the problem (drag, depth, budget,
     the stroke's shape)."""
     N, ny, nd = eq.N, eq.layout.ny, eq.space.size
     npar = eq.model.layout.size
@@ -87,25 +89,31 @@ def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     Y = ca.reshape(lay.get(X, "Y"), ny, N + 1)
     Vs = ca.reshape(lay.get(X, "Vs"), ny, N)
     D = lay.get(X, "d")
-    Par = ca.MX.sym("par", npar + 3 + N + 1)
+    Par = ca.MX.sym("par", npar + 3 + N + 1 + N)
     p_fixed, scales, bound = Par[:npar], Par[npar:npar + 2], Par[npar + 2]
-    phi0 = Par[npar + 3:]                               # the problem's stroke on the grid
+    phi0 = Par[npar + 3:npar + 4 + N]                   # the problem's stroke on the grid
+    h0 = Par[npar + 4 + N:]                             # and its step lengths
     val = ca.DM(eq.space.lo) + ca.DM(eq.space.hi - eq.space.lo) * D
     P = p_fixed + ca.mtimes(ca.DM(eq.space.S), ca.DM(eq.space.to_p_units) * val)
-    B = eq.stroke_B                                     # the stroke's (affine) map, ModelInputs
+    B, Bh = eq.stroke_B, eq.steps_B           # the stroke's and the grid's (affine) maps
     PHI = phi0 + (ca.mtimes(ca.DM(B), D) if B.any() else 0)
-    G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N), PHI[1:].T,
-                          ((PHI[1:] - PHI[:-1]) / eq.h).T)
+    H = h0 + (ca.mtimes(ca.DM(Bh), D) if Bh.any() else 0)
+    G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N), PHI[:-1].T, PHI[1:].T,
+                          H.T)
     rows = [ca.vertcat(Y[0, 0], ca.vec(G), Y[1:, N] - Y[1:, 0])]
+    Wt = H / eq.period_s                      # ⟨T²⟩ = Σ (h_k/T) T_k²
     if lay.running_sum:
         S = lay.get(X, "S")
-        rows.append(S - ca.vertcat(0, S[:-1]) - (T ** 2).T / N)
+        rows.append(S - ca.vertcat(0, S[:-1]) - Wt * (T ** 2).T)
         F = ca.vertcat(Y[0, N], S[-1])
     else:
-        F = ca.vertcat(Y[0, N], ca.sumsqr(T) / N)
+        F = ca.vertcat(Y[0, N], ca.dot(Wt, (T ** 2).T))
     lin = eq.stroke_rows                   # the stroke's range and rate at every grid point
     if lin is not None:
         rows.append(ca.mtimes(ca.DM(lin[0]), D))
+    t_max = eq.problem.stroke.max_torque_Ncm     # the motor's torque limit at every grid point
+    if t_max is not None:
+        rows.append(T.T)
     if objective.constrained:
         rows.append(objective.constraint(F, scales) - bound)
     nlp = {"x": X, "p": Par, "f": objective.cost(F, scales), "g": ca.vertcat(*rows)}
@@ -119,8 +127,11 @@ def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     lbx, ubx = _variable_bounds(eq, lay)
     n_eq = eq.n_eq + (N if lay.running_sum else 0)
     lin_lb, lin_ub = (lin[1], lin[2]) if lin is not None else (np.zeros(0), np.zeros(0))
-    lbg = np.r_[np.zeros(n_eq), lin_lb, [-np.inf] * objective.constrained]
-    ubg = np.r_[np.zeros(n_eq), lin_ub, np.zeros(int(objective.constrained))]
+    n_t = 0 if t_max is None else N
+    lbg = np.r_[np.zeros(n_eq), lin_lb, np.full(n_t, -(t_max or 0.0)),
+                [-np.inf] * objective.constrained]
+    ubg = np.r_[np.zeros(n_eq), lin_ub, np.full(n_t, t_max or 0.0),
+                np.zeros(int(objective.constrained))]
     return JointNLP(solver, lay, lbx, ubx, lbg, ubg, eq.n_eq)
 
 
@@ -166,8 +177,8 @@ def solve_joint(nlp: JointNLP, eq: CycleEquations, w, d, scales, bound, lam_g0, 
     x0[b["d"]] = d
     if lay.running_sum:
         T = eq.residual(w, d)[1]
-        x0[b["S"]] = np.cumsum(T ** 2) / eq.N
-    par = np.r_[eq.space.p_fixed, scales, bound if bound is not None else 0.0, eq.phi0]
+        x0[b["S"]] = np.cumsum(eq.weights(d) * T ** 2)
+    par = np.r_[eq.space.p_fixed, scales, bound if bound is not None else 0.0, eq.phi0, eq.h0]
     try:
         sol = nlp.solver(x0=x0, p=par, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg,
                          lam_g0=lam_g0, lam_x0=lam_x0)

@@ -155,10 +155,7 @@ def _free(free) -> tuple:
     if not isinstance(free, (list, tuple)):
         raise ProblemError(f"codesign.free: must be a list of fields from "
                            f"{', '.join(FREE_FIELDS)}, got {fmt(free)}")
-    from .design import POWER_FRACTION_NOT_FREE
     for i, f in enumerate(free):
-        if f == "stroke.power_fraction":
-            raise ProblemError(POWER_FRACTION_NOT_FREE)
         choice(f"codesign.free[{i}]", f, tuple(FREE_FIELDS))
     if len(set(free)) != len(free):
         raise ProblemError(f"codesign.free: lists a field twice, got {list(free)}")

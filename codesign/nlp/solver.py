@@ -109,7 +109,17 @@ class _Context:
             return math.inf
         f, viol = self.objective.value(r["F"], self.scales, self.bound)
         return f + 1e3 * max(0.0, viol - VIOL_TOL) + 1e3 * max(0.0, self.stroke_violation(
-            r.get("d")) - VIOL_TOL)
+            r.get("d")) - VIOL_TOL) + 1e3 * max(0.0, self.torque_violation(r) - VIOL_TOL)
+
+    def torque_violation(self, r) -> float:
+        """How far the cycle's torque exceeds ``stroke.max_torque_Ncm`` at its worst grid point,
+        relative to the limit (0 without a limit): the feasible path does not hold the limit,
+        so its optima may break it, and a design that breaks it is no better than any."""
+        t_max = self.eq.problem.stroke.max_torque_Ncm
+        if t_max is None or r.get("d") is None:
+            return 0.0
+        T = self.eq.residual(r["w"], r["d"])[1]
+        return float(max(0.0, np.max(np.abs(T)) / t_max - 1.0))
 
     def stroke_violation(self, d) -> float:
         """How far design d's stroke leaves its range [rad] or rate limit [rad/s] at the worst
@@ -219,7 +229,7 @@ def _polish(ctx: _Context, best: dict, say) -> dict:
                                                ctx.bound, lam_g0, lam_x0)
     interrupt.check()
     _, T = eq.residual(w, d)
-    dx, T2 = eq.figures(w, T)
+    dx, T2 = eq.figures(w, T, d)
     say(f"joint NLP: {st['return_status']} after {st['iter_count']} iterations; verifying")
     ver = verify(eq.space.with_stroke(ctx.problem, d), eq, w, d, dx, T2,
                  ctx.options.verify_rel_tol,
@@ -257,7 +267,7 @@ def _message(status: str, ver, unmet: str = "") -> str:
 def cycle_trajectory(eq: CycleEquations, w, d, T) -> Trajectory:
     """The NLP's cycle as a :class:`Trajectory` (t_0..t_N; torque[0] and v[0] undefined)."""
     Y, V = eq.layout.Y(w), eq.layout.Vs(w) * eq.vscale
-    return Trajectory(t=eq.t, x=Y[:, 0], q=Y[:, 1:], phi1=eq.inputs(d).phi,
+    return Trajectory(t=eq.times(d), x=Y[:, 0], q=Y[:, 1:], phi1=eq.inputs(d).phi,
                       torque=np.r_[np.nan, T],
                       v=np.vstack([np.full(Y.shape[1], np.nan), V]))
 

@@ -3,9 +3,9 @@
 The returned design is re-simulated (a) from the NLP's periodic state for one cycle, (b) from
 the straight start until the cycle repeats (:func:`codesign.simulate.limit_cycle`), and (c) as
 (b) with half the time step (twice the steps per cycle). It is ``verified`` only if Δx and ⟨T²⟩
-of (a) and (b) agree with the NLP's within ``verify_rel_tol`` and those of (c) within
-``halving_rel_tol``: re-simulating on the NLP's own grid cannot see a time step that is too
-coarse (20 steps per cycle reported 2.911 cm/cycle where 4000 give 4.004), (c) bounds that
+of (a) and (b) agree with the NLP's within ``verify_rel_tol``, those of (c) within
+``halving_rel_tol``, and (b)'s torque stays within ``stroke.max_torque_Ncm`` when one is set:
+re-simulating on the NLP's own grid cannot see a time step that is too coarse (20 steps per cycle reported 2.911 cm/cycle where 4000 give 4.004), (c) bounds that
 error. The displacement's differences are relative to max(|Δx|, ``verify_floor_cm``) (a
 relative test of a zero displacement, e.g. of symmetric springs, is meaningless without a
 floor). Measured halving changes of the uniform optimum (k− = 92.48): 0.83 % at 400 steps per
@@ -50,7 +50,12 @@ def verify(problem, eq, w, d, dx, T2, rel_tol: float, floor_cm: float,
     ok_b = lc.last.success and b["rel_diff_displacement"] <= rel_tol and \
         b["rel_diff_torque_cost"] <= rel_tol
     c, ok_c = _halved(problem, eq, p, dx, T2, floor_cm, halving_tol)
-    if ok_a and ok_b and ok_c:
+    t_max, t_peak = problem.stroke.max_torque_Ncm, None
+    if t_max is not None and lc.last.success:         # the motor's limit on the re-simulation
+        t_peak = float(np.max(np.abs(lc.last.trajectory.torque[-eq.N:])))
+    ok_t = t_peak is None or t_peak <= t_max * (1 + 1e-6)
+    b["max_abs_torque_Ncm"] = t_peak
+    if ok_a and ok_b and ok_c and ok_t:
         msg = (f"re-simulation agrees: from the NLP state Δx {a['rel_diff_displacement']:.1e}, "
                f"⟨T²⟩ {a['rel_diff_torque_cost']:.1e}; from the straight start "
                f"Δx {b['rel_diff_displacement']:.1e}, ⟨T²⟩ {b['rel_diff_torque_cost']:.1e} "
@@ -74,6 +79,9 @@ def verify(problem, eq, w, d, dx, T2, rel_tol: float, floor_cm: float,
             f"({c['rel_diff_displacement']:.2%}), ⟨T²⟩ {c['torque_cost_N2cm2']:.6g} vs "
             f"{T2:.6g} N²·cm² ({c['rel_diff_torque_cost']:.2%}), tolerance {halving_tol:.0%}: "
             f"the time step is too coarse" if c.get("success") else c["message"]))
+    if not ok_t:
+        parts.append(f"the torque reaches {t_peak:.6g} N·cm on the re-simulated cycle, above "
+                     f"stroke.max_torque_Ncm {t_max:g}")
     return Verification(a, b, False, "NOT verified — " + "; ".join(parts), c)
 
 
