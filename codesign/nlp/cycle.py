@@ -96,25 +96,26 @@ class _CycleFunctions:
         npar = model.layout.size
 
         yp, y, vs = (ca.SX.sym(n, ny) for n in ("yp", "y", "vs"))
-        p, php, ph, h = (ca.SX.sym(n) if n != "p" else ca.SX.sym(n, npar)
-                         for n in ("p", "php", "ph", "h"))
+        p, ph, rt, h = (ca.SX.sym(n) if n != "p" else ca.SX.sym(n, npar)
+                        for n in ("p", "ph", "rt", "h"))
         v = ca.DM(self.vscale) * vs
 
-        def equations(php, ph, h, p):         # step k: implicit Euler and the balance, torque
-            rt = (ph - php) / h
+        def equations(ph, rt, h, p):          # step k: implicit Euler and the balance, torque
             return (ca.vertcat(y - yp - h * v, model.residual(y, v, ph, rt, p)),
                     model.torque(y, v, ph, rt, p))
-        g, T = equations(php, ph, h, p)
-        ins = [yp, y, vs, p, php, ph, h]
+        g, T = equations(ph, rt, h, p)
+        ins = [yp, y, vs, p, ph, rt, h]
         self.step = ca.Function("cycle_step", ins, [g, T],
-                                ["yp", "y", "vs", "p", "phi_prev", "phi1", "h"], ["g", "T"])
+                                ["yp", "y", "vs", "p", "phi1", "rate", "h"], ["g", "T"])
         # the design reaches the step through the model inputs (design.ModelInputs): p, the
-        # same at every step, with dp/dd (npar, nd); and u_k = (φ1_{k−1}, φ1_k, h_k), per step,
-        # with du_k/dd (3, nd), an input of each step. Both maps are affine in d.
+        # same at every step, with dp/dd (npar, nd); and u_k = (φ1_k, rate_k, h_k), per step,
+        # with du_k/dd (3, nd), an input of each step. p, φ1 and h are affine in d; the rate
+        # (φ1_k − φ1_{k−1})/h_k is too unless h moves (the power fraction), whose curvature
+        # reduced_hessian adds.
         nd = space.size
         dp_dd = ca.DM(space.dp_dd)                                      # (npar, nd)
         du = ca.SX.sym("du", 3, nd)
-        u = ca.vertcat(php, ph, h)
+        u = ca.vertcat(ph, rt, h)
 
         def d_of(expr):                       # ∂expr/∂d through p and the stroke
             return (ca.mtimes(ca.jacobian(expr, p), dp_dd)
@@ -126,16 +127,21 @@ class _CycleFunctions:
         self.step_jac = ca.Function("cycle_step_jac", ins + [du],
                                     [g, T] + [ca.densify(j) for j in jac])
         # second derivatives of ℓ_k = c (h_k/T) T_k² − λ_kᵀ g_k in z_k = (yp, y, vs, d), for
-        # the exact reduced Hessian (the inputs are affine in d: ∂²/∂d² through them only)
+        # the exact reduced Hessian, and ∂ℓ_k/∂rate_k for the rate's own curvature in d
         dd = ca.SX.sym("dd", nd)
         lam = ca.SX.sym("lam", 2 * ny)
         cw = ca.SX.sym("c")
         ue = u + ca.mtimes(du, dd)
         ge, Te = equations(ue[0], ue[1], ue[2], p + ca.mtimes(dp_dd, dd))
         z = ca.vertcat(yp, y, vs, dd)
-        ell = cw * ue[2] / st.period_s * Te ** 2 - ca.dot(lam, ge)
+        # h_k/T written as (N h_k/T)/N: on a uniform grid N h_k/T is 1 and ℓ_k is bit for bit
+        # c T_k²/N, the form of the uniform grid's figures before the grid could move (the
+        # 20-variable solve's path depends on such last-bit differences: measured)
+        ell = cw * Te ** 2 / N * (N * ue[2] / st.period_s) - ca.dot(lam, ge)
         Hz = ca.substitute(ca.hessian(ell, z)[0], dd, ca.DM.zeros(nd))
-        self.step_hess = ca.Function("cycle_step_hess", ins + [du, lam, cw], [ca.densify(Hz)])
+        g_rt = ca.substitute(ca.gradient(ell, rt), dd, ca.DM.zeros(nd))
+        self.step_hess = ca.Function("cycle_step_hess", ins + [du, lam, cw],
+                                     [ca.densify(Hz), g_rt])
         self._map = native(self.step.map(N))
         self._map_jac = native(self.step_jac.map(N))
         self._map_hess = native(self.step_hess.map(N))
@@ -216,18 +222,28 @@ class CycleEquations:
 
     def _args(self, w, d, with_du: bool = False):
         """The mapped step function's inputs at (w, d): states, velocities, p per step, the
-        stroke u_k = (φ1_{k−1}, φ1_k, h_k) per step and, for derivatives, du_k/dd per step
+        stroke u_k = (φ1_k, rate_k, h_k) per step and, for derivatives, du_k/dd per step
         (3, N·nd)."""
         L = self.layout
         Y, Vs = L.Y(w), L.Vs(w)
         u = self.inputs(d)
         P = np.repeat(np.asarray(u.p, float).reshape(-1, 1), self.N, axis=1)
-        args = (Y[:-1].T, Y[1:].T, Vs.T, P, u.phi[:-1][None, :], u.phi[1:][None, :],
-                u.h[None, :])
+        rates = np.diff(u.phi) / u.h
+        args = (Y[:-1].T, Y[1:].T, Vs.T, P, u.phi[1:][None, :], rates[None, :], u.h[None, :])
         if not with_du:
             return args
-        du = np.stack([u.dphi_dd[:-1], u.dphi_dd[1:], u.dh_dd], axis=1)   # (N, 3, nd)
+        drate = (np.diff(u.dphi_dd, axis=0) - rates[:, None] * u.dh_dd) / u.h[:, None]
+        du = np.stack([u.dphi_dd[1:], drate, u.dh_dd], axis=1)          # (N, 3, nd)
         return args + (du.transpose(1, 0, 2).reshape(3, -1),)
+
+    def _rate_curvature(self, d):
+        """∂²rate_k/∂d² for the power fraction's variable (the only one that moves h): with
+        rate = Δφ1_k/h_k and h affine in d, 2 Δφ1_k (∂h_k/∂d_f)²/h_k³ (N,); None otherwise."""
+        f = self.space.fraction
+        if f < 0:
+            return None
+        u = self.inputs(d)
+        return 2 * np.diff(u.phi) * u.dh_dd[:, f] ** 2 / u.h ** 3
 
     # -- evaluation --------------------------------------------------------------------
     def residual(self, w, d):
@@ -270,14 +286,22 @@ class CycleEquations:
         return bool(np.all(np.abs(self.layout.Vs(w)) <= self.vs_bound) and
                     np.all(np.abs(self.layout.Y(w)[:, 1:]) <= self.q_bound))
 
+    @property
+    def uniform(self) -> bool:
+        """Whether the grid is uniform and fixed (then ⟨T²⟩ is the plain mean over steps)."""
+        return not self.steps_B.any() and bool(np.all(self.h0 == self.h0[0]))
+
     def weights(self, d) -> np.ndarray:
         """h_k / T: ⟨T²⟩ = Σ_k (h_k/T) T_k² (1/N on a uniform grid)."""
+        if self.uniform:
+            return np.full(self.N, 1.0 / self.N)
         return self.inputs(d).h / self.period_s
 
     def figures(self, w, T, d):
         """Displacement per cycle [cm] and ⟨T²⟩ [N²·cm²] (step-weighted) of the cycle w, T of
         design d (the grid's step lengths may move with d)."""
-        return float(self.layout.Y(w)[-1, 0]), float(self.weights(d) @ T ** 2)
+        t2 = np.mean(T ** 2) if self.uniform else self.weights(d) @ T ** 2
+        return float(self.layout.Y(w)[-1, 0]), float(t2)
 
     def figure_gradients(self, w, T, Tjac, d):
         """∂(Δx, ⟨T²⟩)/∂w (2 × nw) and ∂/∂d (2 × nd)."""
@@ -285,7 +309,7 @@ class CycleEquations:
         Ty, Tvs, Td = Tjac
         gw = np.zeros((2, L.size))
         gw[0, L.y_index(N, 0)] = 1.0
-        c = 2.0 * self.weights(d) * T
+        c = (2.0 / N) * T if self.uniform else 2.0 * self.weights(d) * T
         gw[1, L.nY - ny * N:L.nY] += (c[:, None] * Ty).ravel()      # states Y_1..Y_N
         gw[1, L.nY:] += (c[:, None] * Tvs).ravel()
         gd = np.zeros((2, self.space.size))
@@ -346,11 +370,15 @@ class CycleEquations:
         nz = 3 * ny + nd
         # z_k = (Y_{k-1}, Y_k, Vs_k, d): the rows of Z that step k's Hessian block acts on
         Zk = np.concatenate([Z[self._hidx], np.broadcast_to(Z[L.size:], (N, nd, nd))], axis=1)
+        curv = self._rate_curvature(d)
         for i, c in enumerate((0.0, 1.0)):          # Δx is linear in w; ⟨T²⟩ carries c = 1
             lam_steps = lam[i, 1:1 + 2 * ny * N].reshape(N, 2 * ny).T
-            H = self._map_hess(*args, lam_steps, c)[0]               # (nz, N·nz)
+            H, g_rt = self._map_hess(*args, lam_steps, c)            # (nz, N·nz), (1, N)
             Hk = H.reshape(nz, N, nz).transpose(1, 0, 2)            # step k's dense block
             M = np.einsum("kai,kab,kbj->ij", Zk, Hk, Zk, optimize=True)
+            if curv is not None:              # + Σ_k ∂ℓ_k/∂rate_k ∂²rate_k/∂d_f²
+                f = self.space.fraction
+                M[f, f] += np.asarray(g_rt).ravel() @ curv
             out[i] = 0.5 * (M + M.T)
         return out
 

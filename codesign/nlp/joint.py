@@ -73,7 +73,7 @@ class JointNLP:
 def joint_key(eq: CycleEquations, problem, objective, ipopt_opts: dict):
     s = eq.space
     return ("joint", structure_key(problem), s.names, s.fields, s.S.tobytes(), s.lo.tobytes(),
-            s.hi.tobytes(), s.to_p_units.tobytes(), eq.N, objective.name,
+            s.hi.tobytes(), s.to_p_units.tobytes(), eq.N, eq.uniform, objective.name,
             repr(sorted(ipopt_opts.items())))
 
 
@@ -98,16 +98,17 @@ def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     B, Bh = eq.stroke_B, eq.steps_B           # the stroke's and the grid's (affine) maps
     PHI = phi0 + (ca.mtimes(ca.DM(B), D) if B.any() else 0)
     H = h0 + (ca.mtimes(ca.DM(Bh), D) if Bh.any() else 0)
-    G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N), PHI[:-1].T, PHI[1:].T,
-                          H.T)
+    G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N), PHI[1:].T,
+                          ((PHI[1:] - PHI[:-1]) / H).T, H.T)
     rows = [ca.vertcat(Y[0, 0], ca.vec(G), Y[1:, N] - Y[1:, 0])]
-    Wt = H / eq.period_s                      # ⟨T²⟩ = Σ (h_k/T) T_k²
-    if lay.running_sum:
+    if lay.running_sum:                       # ⟨T²⟩ = Σ (h_k/T) T_k² (the mean: uniform grid)
         S = lay.get(X, "S")
-        rows.append(S - ca.vertcat(0, S[:-1]) - Wt * (T ** 2).T)
+        inc = (T ** 2).T / N if eq.uniform else H / eq.period_s * (T ** 2).T
+        rows.append(S - ca.vertcat(0, S[:-1]) - inc)
         F = ca.vertcat(Y[0, N], S[-1])
     else:
-        F = ca.vertcat(Y[0, N], ca.dot(Wt, (T ** 2).T))
+        F = ca.vertcat(Y[0, N], ca.sumsqr(T) / N if eq.uniform else
+                       ca.dot(H / eq.period_s, (T ** 2).T))
     lin = eq.stroke_rows                   # the stroke's range and rate at every grid point
     if lin is not None:
         rows.append(ca.mtimes(ca.DM(lin[0]), D))
@@ -177,7 +178,7 @@ def solve_joint(nlp: JointNLP, eq: CycleEquations, w, d, scales, bound, lam_g0, 
     x0[b["d"]] = d
     if lay.running_sum:
         T = eq.residual(w, d)[1]
-        x0[b["S"]] = np.cumsum(eq.weights(d) * T ** 2)
+        x0[b["S"]] = np.cumsum(T ** 2) / eq.N if eq.uniform else np.cumsum(eq.weights(d) * T ** 2)
     par = np.r_[eq.space.p_fixed, scales, bound if bound is not None else 0.0, eq.phi0, eq.h0]
     try:
         sol = nlp.solver(x0=x0, p=par, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg,
