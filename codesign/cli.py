@@ -449,6 +449,9 @@ def cmd_fronts(args) -> int:
                "reference_torque_cost_N2cm2": fam.reference_N2cm2,
                "fronts": {k: [p.row() for p in f.points] for k, f in fam.fronts.items()},
                "hard_stop": [dataclasses.asdict(p) for p in fam.hard_stop],
+               "fully_actuated": [p.row() for p in fam.actuated],
+               "fraction_of_fully_actuated": None if fam.fraction is None else {
+                   **dataclasses.asdict(fam.fraction), "sentence": fam.fraction.sentence()},
                "wall_time_s": fam.wall_time_s, "provenance": results.provenance()}
     # one column per design value (the families free different ones; empty where not free)
     per_family = {k: front_rows(f) for k, f in fam.fronts.items()}
@@ -466,6 +469,10 @@ def cmd_fronts(args) -> int:
     rows += [["hard stop", float("nan"), p.cycle_displacement_cm, p.torque_cost_N2cm2,
               "ok" if p.success and p.converged else p.message, p.success and p.converged,
               "", "simulation", p.theta_low_deg] + [""] * len(names) for p in fam.hard_stop]
+    rows += [["fully actuated", p.budget_N2cm2 if p.budget_N2cm2 is not None else float("nan"),
+              p.cycle_displacement_cm, p.torque_cost_N2cm2, p.status, p.verified, "",
+              "max_displacement" if p.budget_N2cm2 is None else "budget", ""]
+             + [""] * len(names) for p in fam.actuated]
     out = _out_dir(args, problem, "fronts")
     files = {"problem.yaml": results.bundle_yaml(problem, options),
              "fronts.json": results.to_json(summary), "fronts.csv": results.to_csv(header, rows)}

@@ -4,7 +4,11 @@ Families (reference mechanism and medium):
 - joint-wise asymmetric: k+ and k− per passive joint free (8 variables);
 - uniform asymmetric: one k− for every joint, k+ = 700 N·cm/rad (1 variable);
 - symmetric: k+ = k− per joint (4 variables);
-- hard stop: θ_low (the same on every joint) swept by forward simulation, 0° to −90°.
+- hard stop: θ_low (the same on every joint) swept by forward simulation, 0° to −90°;
+- fully actuated: every joint driven, each distal joint along its own spline (4 × 12 knots, no
+  springs; :mod:`codesign.actuated`), cost ⟨ΣT²⟩ over every motor — the yardstick for what the
+  passive joints achieve. With it, the fraction of the fully actuated displacement that the best
+  compliant design reaches at its own torque cost (:class:`Fraction`).
 Every figure is the limit-cycle displacement per cycle and ⟨T²⟩ on the NLP's grid, divided by
 the same figures of the hard-stop design θ_low = −45° (docs/MODEL.md's reference design).
 """
@@ -21,6 +25,8 @@ from .problem import Problem
 from .simulate import limit_cycle
 
 FAMILIES = ("joint-wise asymmetric", "uniform asymmetric", "symmetric")
+ACTUATED = "fully actuated"
+ACTUATED_SPAN = (0.5, 2.0)     # its budgets: this span of the reference's ⟨T²⟩, geometric
 
 
 def family_problem(reference: Problem, family: str,
@@ -78,6 +84,35 @@ def _family_front(task) -> ParetoFront:
     return pareto_front(pr, opts, points, executor=SerialExecutor())
 
 
+def _actuated_front(task):
+    from .actuated import actuated_front
+    reference, budgets, N = task
+    return actuated_front(reference, budgets, N)
+
+
+def _front_task(task):
+    """One family's front: a compliant family's ParetoFront, or the fully actuated points."""
+    return _actuated_front(task[1]) if task[0] == ACTUATED else _family_front(task[1])
+
+
+@dataclasses.dataclass(frozen=True)
+class Fraction:
+    """The best compliant design (largest verified Δx of the compliant fronts) against the fully
+    actuated limb's largest Δx at the same torque cost (⟨ΣT²⟩ ≤ the design's ⟨T²⟩)."""
+    family: str
+    compliant_cm: float
+    torque_cost_N2cm2: float
+    actuated_cm: float
+    actuated_verified: bool
+    fraction: float
+
+    def sentence(self) -> str:
+        return (f"the best compliant design ({self.family}, {self.compliant_cm:.4f} cm/cycle at "
+                f"⟨T²⟩ {self.torque_cost_N2cm2:.5g} N²·cm²) reaches {self.fraction:.1%} of the "
+                f"fully actuated limb's {self.actuated_cm:.4f} cm/cycle at the same torque cost"
+                + ("" if self.actuated_verified else " (that actuated point NOT verified)"))
+
+
 @dataclasses.dataclass(frozen=True)
 class Families:
     reference_cm: float               # Δx per cycle of the hard stop at −45° [cm]
@@ -85,6 +120,8 @@ class Families:
     fronts: dict                      # family → ParetoFront
     hard_stop: list
     wall_time_s: float
+    actuated: list = ()               # ActuatedPoint of the fully actuated family
+    fraction: Fraction | None = None
 
 
 def all_fronts(reference: Problem, options: SolveOptions | None = None, points: int = 10,
@@ -105,18 +142,52 @@ def all_fronts(reference: Problem, options: SolveOptions | None = None, points: 
     say(f"reference (hard stop, θ_low = −45°): {ref.cycle_displacement_cm:.4f} cm/cycle, "
         f"⟨T²⟩ {ref.torque_cost_N2cm2:.5g} N²·cm²")
     fronts: dict[str, ParetoFront] = {}
-    with local_executor(executor, tasks=len(FAMILIES)) as ex:
-        say(f"fronts of {', '.join(FAMILIES)}: {points} points each, one task per family")
-        for fam, front in zip(FAMILIES, ex.map(_family_front, [(reference, fam, options, points)
-                                                               for fam in FAMILIES])):
+    budgets = ref.torque_cost_N2cm2 * np.geomspace(*ACTUATED_SPAN, max(points - 1, 1))
+    tasks = [(fam, (reference, fam, options, points)) for fam in FAMILIES] + [
+        (ACTUATED, (reference, tuple(budgets), N))]
+    with local_executor(executor, tasks=len(tasks)) as ex:
+        say(f"fronts of {', '.join(FAMILIES)} ({points} points each) and the {ACTUATED} limb "
+            f"({len(budgets)} budgets and its maximum): one task per family")
+        results = list(ex.map(_front_task, tasks))
+        for fam, front in zip(FAMILIES, results):
             fronts[fam] = front
             ok = sum(p.success and p.verified for p in front.points)
             say(f"  [{fam}] {ok} of {len(front.points)} points verified "
                 f"({front.wall_time_s:.0f} s)")
+        actuated = results[-1]
+        say(f"  [{ACTUATED}] {sum(p.verified for p in actuated)} of {len(actuated)} points "
+            f"verified ({sum(p.wall_time_s for p in actuated):.0f} s)")
         say(f"hard-stop family: {len(thetas)} θ_low values by simulation")
         hs = hard_stop_family(reference, thetas, N, executor=ex)
+    frac = _fraction(reference, fronts, actuated, N, say)
     return Families(ref.cycle_displacement_cm, ref.torque_cost_N2cm2, fronts, hs,
-                    time.perf_counter() - t0)
+                    time.perf_counter() - t0, tuple(actuated), frac)
+
+
+def _fraction(reference, fronts, actuated, N, say) -> Fraction | None:
+    """The best compliant design against the fully actuated limb at its torque cost (solved
+    from the straight limb and from the nearest fully actuated point's splines)."""
+    from .actuated import displacement_at
+    best = None
+    for fam, front in fronts.items():
+        for p in front.points:
+            if p.success and p.verified and (best is None or p.cycle_displacement_cm >
+                                             best[1].cycle_displacement_cm):
+                best = (fam, p)
+    if best is None:
+        return None
+    fam, p = best
+    near = sorted((a for a in actuated if a.success),
+                  key=lambda a: abs(a.torque_cost_N2cm2 - p.torque_cost_N2cm2))[:1]
+    say(f"fully actuated at the best compliant design's ⟨T²⟩ {p.torque_cost_N2cm2:.5g} N²·cm²")
+    act = displacement_at(reference, p.torque_cost_N2cm2, N, starts=[a.knots_deg for a in near])
+    if act is None:
+        say("  no fully actuated solve converged at that cost")
+        return None
+    frac = Fraction(fam, p.cycle_displacement_cm, p.torque_cost_N2cm2, act.cycle_displacement_cm,
+                    act.verified, p.cycle_displacement_cm / act.cycle_displacement_cm)
+    say("  " + frac.sentence())
+    return frac
 
 
 def families_figure(fam: Families, title: str = ""):
@@ -141,6 +212,24 @@ def families_figure(fam: Families, title: str = ""):
         bad = ~ok & np.isfinite(dx) & np.isfinite(t2)
         if bad.any():
             ax.plot(t2[bad] / rt, dx[bad] / rx, "x", color="red", ms=8, mew=2)
+    act = sorted((p for p in fam.actuated if p.success), key=lambda p: p.torque_cost_N2cm2)
+    if act:
+        good = [p for p in act if p.verified]
+        ax.plot([p.torque_cost_N2cm2 / rt for p in good],
+                [p.cycle_displacement_cm / rx for p in good], "-^", color="C4", ms=6,
+                label="fully actuated (every joint driven, cost ⟨ΣT²⟩), IPOPT")
+        bad = [p for p in act if not p.verified]
+        if bad:
+            ax.plot([p.torque_cost_N2cm2 / rt for p in bad],
+                    [p.cycle_displacement_cm / rx for p in bad], "x", color="red", ms=8, mew=2)
+    if fam.fraction is not None:
+        f = fam.fraction
+        ax.annotate(f"best compliant: {f.fraction:.0%} of fully actuated\nat equal torque cost",
+                    (f.torque_cost_N2cm2 / rt, f.compliant_cm / rx),
+                    xytext=(f.torque_cost_N2cm2 / rt, 0.5 * (f.compliant_cm + f.actuated_cm) / rx),
+                    fontsize=8, ha="center", arrowprops={"arrowstyle": "->", "color": "0.3"})
+        ax.plot([f.torque_cost_N2cm2 / rt] * 2, [f.compliant_cm / rx, f.actuated_cm / rx], ":",
+                color="0.3")
     hs = [p for p in fam.hard_stop if p.success and p.converged]
     if hs:
         sc = ax.scatter([p.torque_cost_N2cm2 / rt for p in hs],

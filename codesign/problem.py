@@ -62,13 +62,18 @@ class Mechanism:
     link_length_cm: L [cm]; plate_height_cm: vertical extent h of each link [cm];
     fold_limit_deg: |q| at which a link meets its neighbour [deg] (180: it lies on it), a stiff
     contact of fold_stiffness [N·cm/rad] beyond it, with a quadratic onset over
-    fold_smoothing_rad [rad] (exactly zero inside the limit; see codesign.model.springs)."""
+    fold_smoothing_rad [rad] (exactly zero inside the limit; see codesign.model.springs).
+    actuation: ``proximal`` (joint 1 driven, the others passive springs) or ``all`` (every joint
+    driven, each distal joint along its own periodic spline of ``joint_knots`` knots, chosen by
+    :mod:`codesign.actuated`; no springs)."""
     links: int
     link_length_cm: float
     plate_height_cm: float
     fold_limit_deg: float = 180.0
     fold_stiffness: float = 5000.0
     fold_smoothing_rad: float = 0.01
+    actuation: str = "proximal"
+    joint_knots: int = 12
 
     def __post_init__(self):
         integer("mechanism.links", self.links, lo=2, hi=50)
@@ -80,6 +85,8 @@ class Mechanism:
                unit="N·cm/rad")
         number("mechanism.fold_smoothing_rad", self.fold_smoothing_rad, lo=0, hi=0.2,
                lo_open=True, unit="rad")
+        choice("mechanism.actuation", self.actuation, ("proximal", "all"))
+        integer("mechanism.joint_knots", self.joint_knots, lo=4, hi=64)
 
     @property
     def passive_joints(self) -> int:

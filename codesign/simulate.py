@@ -209,6 +209,7 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
     """
     from .results import provenance
     t_start = time.perf_counter()
+    _check_proximal(problem)
     sim = problem.simulation
     N = steps_per_cycle or sim.steps_per_cycle
     C = cycles or sim.cycles
@@ -253,6 +254,17 @@ def simulate(problem: Problem, *, steps_per_cycle: int | None = None, cycles: in
         fine = simulate(problem, steps_per_cycle=2 * N, cycles=C, y0=y0, p=p, cache=cache)
         result = _with_halving(result, fine)
     return result
+
+
+def _check_proximal(problem) -> None:
+    """The simulator and the cycle NLP move passive joints; a limb with every joint driven has
+    none (its motions are chosen by :mod:`codesign.actuated`)."""
+    if problem.mechanism.actuation != "proximal":
+        from .validate import ProblemError
+        raise ProblemError("mechanism.actuation: all drives every joint, so there is no passive "
+                           "motion to simulate or co-design; its motions are optimised by "
+                           "codesign.actuated (the fully actuated family of codesign fronts); "
+                           "simulate, solve, pareto and sweep take actuation: proximal")
 
 
 HALVING_TOL = 0.02   # a larger change of the figures under step halving is warned about

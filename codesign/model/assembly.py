@@ -112,9 +112,50 @@ class Model:
         return self.n_links
 
 
+def generalised_forces(problem: "Problem", g, gd, depth_scale):
+    """The medium's generalised forces Q (2+m) on g = (x, φ1, q) at rates gd [N; N·cm], with
+    the quadrature points r (list of (2,) [cm]) and their forces f (list of (2,) [N/cm])."""
+    mech, med = problem.mechanism, problem.medium
+    law = media.LAWS[med.law]                 # validated on load: a registered name
+    Q = ca.SX.zeros(g.shape[0])
+    rs, fs = [], []
+    for r, t, nn, wds in kinematics.quadrature_points(g[0], g[1], g[2:], mech.link_length_cm):
+        Jr = ca.jacobian(r, g)                # (2, 2+m)
+        f = law.force(ca.mtimes(Jr, gd), t, nn, med.coefficients, mech)
+        Q += wds * ca.mtimes(Jr.T, f)
+        rs.append(r)
+        fs.append(depth_scale * f)
+    return depth_scale * Q, rs, fs
+
+
+def build_actuated(problem: "Problem") -> ca.Function:
+    """The fully actuated limb's balance (mechanism.actuation: all): every joint angle is
+    prescribed, so only the body's speed is unknown, and each joint's motor supplies whatever
+    balances the medium's torque on the chain beyond it::
+
+        R_x = s Q_x + F_body(ẋ) = 0,   T_1 = −s Q_φ1,   T_{i+1} = −s Q_q_i   [N; N·cm]
+
+    ``actuated(xdot, q, qdot, phi1, phi1dot, p) -> (R_x, T (1+m))``; p as :class:`ParamLayout`
+    (its spring blocks unused: there are no springs)."""
+    m = problem.mechanism.passive_joints
+    layout = ParamLayout(m)
+    xd, phi, phid = ca.SX.sym("xdot"), ca.SX.sym("phi1"), ca.SX.sym("phi1dot")
+    q, qd = ca.SX.sym("q", m), ca.SX.sym("qdot", m)
+    p = ca.SX.sym("p", layout.size)
+    x = ca.SX.sym("x")                        # the forces do not depend on the body's position
+    Q, _, _ = generalised_forces(problem, ca.vertcat(x, phi, q), ca.vertcat(xd, phid, qd),
+                                 p[layout.slice("depth_scale")])
+    Q = ca.substitute(Q, x, 0)
+    drag = p[layout.slice("drag_N")]
+    eb = problem.body.drag_smoothing_cm_s
+    R = Q[0] - drag * xd / ca.sqrt(xd ** 2 + eb ** 2)
+    return ca.Function("actuated", [xd, q, qd, phi, phid, p], [R, -Q[1:]],
+                       ["xdot", "q", "qdot", "phi1", "phi1dot", "p"], ["R", "T"])
+
+
 def build_model(problem: Problem) -> Model:
     """Build the CasADi model functions of ``problem`` (structure only; p carries the design)."""
-    mech, med, des = problem.mechanism, problem.medium, problem.design
+    mech, des = problem.mechanism, problem.design
     n, m = mech.links, mech.passive_joints
     layout = ParamLayout(m)
 
@@ -129,19 +170,7 @@ def build_model(problem: Problem) -> Model:
     g = ca.vertcat(x, phi, q)                 # generalised coordinates
     gd = ca.vertcat(yd[0], phid, yd[1:])
 
-    law = media.LAWS[med.law]                 # validated on load: a registered name
-    coefficients = med.coefficients
-
-    Q = ca.SX.zeros(2 + m)
-    rs, fs = [], []
-    for r, t, nn, wds in kinematics.quadrature_points(x, phi, q, mech.link_length_cm):
-        Jr = ca.jacobian(r, g)                # (2, 2+m)
-        v = ca.mtimes(Jr, gd)
-        f = law.force(v, t, nn, coefficients, mech)
-        Q += wds * ca.mtimes(Jr.T, f)
-        rs.append(r)
-        fs.append(P["depth_scale"] * f)
-    Q = P["depth_scale"] * Q
+    Q, rs, fs = generalised_forces(problem, g, gd, P["depth_scale"])
 
     tau = springs.SPRINGS[des.spring].torque(q, P, des)
     tau = tau + springs.fold_torque(q, np.deg2rad(mech.fold_limit_deg), mech.fold_stiffness,

@@ -63,6 +63,8 @@ def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart
         raise ProblemError("codesign.free: nothing to choose; pass --free design.k_minus (or "
                            "SolveOptions(free=(...)), or codesign.free in the problem file)")
     say = progress or (lambda msg: None)
+    from ..simulate import _check_proximal
+    _check_proximal(problem)
     space = DesignSpace.from_problem(problem, options)
     eq = CycleEquations(problem, space, options.steps_per_cycle, cache)
     init = _initial(problem, options, space, eq, warm_start, say)

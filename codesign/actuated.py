@@ -1,0 +1,333 @@
+"""The fully actuated limb (``mechanism.actuation: all``): the yardstick for passive compliance.
+
+Every joint is driven. Joint 1 follows the problem's stroke φ1(t), as the compliant limb's does;
+each distal joint i follows its own periodic cubic spline q_i(t) = B(t) c_i through K knots
+(``mechanism.joint_knots``) at equally spaced phases, chosen by the optimiser within
+|q_i| ≤ fold limit at every grid point. There are no springs. With every angle prescribed, the
+quasi-static balance (:func:`codesign.model.assembly.build_actuated`) leaves only the body's
+speed unknown, one equation per step of the stroke's grid (implicit Euler, as for the compliant
+limb):
+
+    R_x(v_k, q_k, (q_k − q_{k−1})/h_k, φ1_k, (φ1_k − φ1_{k−1})/h_k) = 0,   k = 1..N,
+
+and each motor supplies T_{j,k} = −s Q_j (joint 1 and every distal joint). Figures: the
+displacement per cycle Δx = Σ h_k v_k [cm] and the torque cost summed over the motors
+⟨ΣT²⟩ = Σ_k (h_k/T) Σ_j T_{j,k}² [N²·cm²] — for the compliant limb the same sum has only the
+proximal motor's term, so the two costs measure the same thing: what the motors supply.
+
+The NLP over (c, v) — maximise Δx, or maximise Δx with ⟨ΣT²⟩ ≤ budget (an ε-constraint point) —
+is solved by IPOPT with the exact Hessian; the joint rates are bounded like the compliant cycle
+NLP's (|q̇| ≤ 12 ω). No periodicity constraint is needed: the splines are periodic and the
+balance does not depend on the body's position. Verification: the optimised splines are
+re-simulated on the NLP's grid (each step's balance solved by Newton on its own) and on the grid
+with half the step; the figures must agree within the solve options' tolerances.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import casadi as ca
+import numpy as np
+
+from .model import params_from_problem, stroke_grid
+from .model.assembly import build_actuated
+from .model.stroke import cycle_steps, spline_basis
+
+
+@dataclasses.dataclass(frozen=True)
+class ActuatedPoint:
+    """One optimised motion of the fully actuated limb."""
+    budget_N2cm2: float | None       # the ⟨ΣT²⟩ bound, None for unconstrained max Δx
+    status: str
+    success: bool
+    verified: bool
+    cycle_displacement_cm: float
+    torque_cost_N2cm2: float         # ⟨ΣT²⟩ over every motor
+    knots_deg: tuple                 # (m, K) the distal joints' knots [deg]
+    message: str
+    wall_time_s: float
+
+    def row(self) -> dict:
+        return {"budget_N2cm2": self.budget_N2cm2, "status": self.status,
+                "success": self.success, "verified": self.verified,
+                "cycle_displacement_cm": self.cycle_displacement_cm,
+                "torque_cost_N2cm2": self.torque_cost_N2cm2, "message": self.message,
+                "wall_time_s": self.wall_time_s,
+                **{f"q{i + 2}_knots_deg[{j}]": v for i, r in enumerate(self.knots_deg)
+                   for j, v in enumerate(r)}}
+
+
+class ActuatedCycle:
+    """The fully actuated cycle of ``problem`` on N steps: the IPOPT solver (built once) and
+    the forward simulation of given splines."""
+
+    def __init__(self, problem, N: int, K: int | None = None):
+        self.problem, self.N = problem, int(N)
+        self.K = K = int(K or problem.mechanism.joint_knots)
+        self.m = problem.mechanism.passive_joints
+        self.fn = build_actuated(problem)
+        self.p = params_from_problem(problem)
+        t, self.phi = stroke_grid(problem, self.N, 1)
+        self.h = cycle_steps(problem.stroke, self.N)
+        self.t = np.r_[0.0, np.cumsum(self.h)]
+        self.B = spline_basis(K, np.arange(self.N + 1) / self.N)   # (N+1, K), uniform phases
+        st = problem.stroke
+        swing = st.amplitude_deg if st.shape == "triangle" else st.range_deg[1] - st.range_deg[0]
+        omega = 2 * np.deg2rad(swing) / st.period_s
+        self.rate_bound = np.deg2rad(st.rate_limit_deg_s)  # every motor: joint 1's limit
+        self.q_bound = np.deg2rad(problem.mechanism.fold_limit_deg)
+        self.vscale = 2 * omega * problem.mechanism.links * problem.mechanism.link_length_cm
+        self._solver = None
+
+    # -- the splines on the grid ------------------------------------------------------------
+    def angles(self, c):
+        """q (N+1, m) [rad] of knots c (m, K) [rad] on the grid."""
+        return self.B @ np.asarray(c, float).reshape(self.m, self.K).T
+
+    def _step_args(self, Q, v):
+        dq = np.diff(Q, axis=0) / self.h[:, None]
+        rate = np.diff(self.phi) / self.h
+        return (np.atleast_2d(v), Q[1:].T, dq.T, self.phi[1:][None, :], rate[None, :],
+                np.repeat(self.p[:, None], self.N, axis=1))
+
+    def simulate(self, c, tol: float = 1e-9):
+        """Each step's balance R_x = 0 solved for v_k (the steps are independent: nothing
+        depends on the body's position) by bisection on [−2σ, 2σ], σ = 2 ω n L: the medium and
+        the body resist the body's speed, so R_x decreases in v_k and its root is bracketed.
+        Returns (Δx [cm], ⟨ΣT²⟩ [N²·cm²], v, T, ok)."""
+        if not hasattr(self, "_sim"):
+            self._sim = self.fn.map(self.N)
+        f = self._sim
+        args = list(self._step_args(self.angles(c), np.zeros(self.N)))
+        lo, hi = np.full(self.N, -2 * self.vscale), np.full(self.N, 2 * self.vscale)
+
+        def R(v):
+            args[0] = v[None, :]
+            return np.asarray(f(*args)[0]).ravel()
+        bracketed = (R(lo) > 0) & (R(hi) < 0)
+        for _ in range(64):
+            mid = 0.5 * (lo + hi)
+            pos = R(mid) > 0
+            lo, hi = np.where(pos, mid, lo), np.where(pos, hi, mid)
+        v = 0.5 * (lo + hi)
+        args[0] = v[None, :]
+        Rv, T = (np.asarray(a) for a in f(*args))
+        ok = bool(bracketed.all() and np.all(np.isfinite(Rv)) and np.max(np.abs(Rv)) <= tol)
+        cost = float((self.h / self.h.sum()) @ np.sum(T ** 2, axis=0))
+        return float(self.h @ v), cost, v, T, ok
+
+    # -- the figures and their gradients in the knots ------------------------------------------
+    def _jac_fn(self):
+        if not hasattr(self, "_jac"):
+            ins = self.fn.mx_in()
+            R, T = self.fn(*ins)
+            outs = [R, T] + [ca.densify(ca.jacobian(e, ins[a])) for e in (R, T) for a in (0, 1, 2)]
+            self._jac = ca.Function("actuated_jac", ins, outs).map(self.N)
+        return self._jac
+
+    def figures(self, c):
+        """(Δx, ⟨ΣT²⟩) of knots c (m, K) [rad] and their gradients (2, m·K), joint-major: v_k by
+        :meth:`simulate`, dv_k/dc = −(∂R_k/∂v_k)⁻¹ (∂R_k/∂q_k B_k + ∂R_k/∂q̇_k D_k) with
+        D_k = (B_k − B_{k−1})/h_k (each step's balance is its own: the implicit-function theorem
+        per step). None when a step's root was not found."""
+        c = np.asarray(c, float).reshape(self.m, self.K)
+        dx, cost, v, _, ok = self.simulate(c)
+        if not ok:
+            return None
+        N, m = self.N, self.m
+        args = list(self._step_args(self.angles(c), v))
+        out = [np.asarray(a) for a in self._jac_fn()(*args)]
+        _, T, Rv, Rq, Rqd, Tv, Tq, Tqd = out
+        Rv, Rq, Rqd = Rv.ravel(), Rq.reshape(N, m), Rqd.reshape(N, m)         # per step
+        n1 = m + 1
+        Tv = Tv.reshape(n1, N).T                                          # (N, m+1)
+        Tq = Tq.reshape(n1, N, m).transpose(1, 0, 2)                      # (N, m+1, m)
+        Tqd = Tqd.reshape(n1, N, m).transpose(1, 0, 2)
+        B = self.B[1:]
+        D = (self.B[1:] - self.B[:-1]) / self.h[:, None]                  # (N, K)
+        dv = -(Rq[:, :, None] * B[:, None, :] + Rqd[:, :, None] * D[:, None, :]) / \
+            Rv[:, None, None]                                             # (N, m, K)
+        g_dx = np.einsum("k,kij->ij", self.h, dv)
+        dT = (Tv[:, :, None, None] * dv[:, None, :, :] + Tq[:, :, :, None] * B[:, None, None, :]
+              + Tqd[:, :, :, None] * D[:, None, None, :])                  # (N, m+1, m, K)
+        w = self.h / self.h.sum()
+        g_cost = np.einsum("k,kl,klij->ij", 2 * w, T.T, dT)
+        return np.array([dx, cost]), np.vstack([g_dx.ravel(), g_cost.ravel()])
+
+    def linear_rows(self):
+        """(A, lb, ub): |q_i(t_k)| ≤ fold limit and |q̇_i| ≤ the motor's rate limit
+        (``stroke.max_rate_deg_s``, joint 1's) at every grid point k = 1..N, as rows in the
+        joint-major knots."""
+        N, m, K = self.N, self.m, self.K
+        B, D = self.B[1:], (self.B[1:] - self.B[:-1]) / self.h[:, None]
+        blocks = []
+        for M in (B, D):
+            A = np.zeros((N * m, m * K))
+            for i in range(m):
+                A[i * N:(i + 1) * N, i * K:(i + 1) * K] = M
+            blocks.append(A)
+        nq = N * m
+        lb = np.r_[np.full(nq, -self.q_bound), np.full(nq, -self.rate_bound)]
+        return np.vstack(blocks), lb, -lb
+
+    def _build(self):
+        """IPOPT over the knots: the figures through :meth:`figures` (a callback with its
+        Jacobian; a limited-memory Hessian), the grid rows linear."""
+        n = self.m * self.K
+        self._cb = _Figures(self, n)
+        C, P = ca.MX.sym("c", n), ca.MX.sym("par", 2)          # (Δx scale, budget)
+        F = self._cb(C)
+        A, lb, ub = self.linear_rows()
+        nlp = {"x": C, "p": P, "f": -F[0] * P[0], "g": ca.vertcat(ca.mtimes(ca.DM(A), C),
+                                                                 F[1] - P[1])}
+        opts = {"print_time": False, "show_eval_warnings": False,
+                "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-7, "max_iter": 400,
+                          "hessian_approximation": "limited-memory",
+                          "nlp_scaling_method": "none"}}
+        self._solver = ca.nlpsol("actuated", "ipopt", nlp, opts)
+        self._lbg, self._ubg = np.r_[lb, -np.inf], np.r_[ub, 0.0]
+
+    def solve(self, budget=None, c0=None, halving_tol: float = 0.02, rel_tol: float = 0.01):
+        """Max Δx, with ⟨ΣT²⟩ ≤ budget when given, from knots c0 (m, K) [rad] (default: the
+        straight limb). Returns (ActuatedPoint, c)."""
+        t0 = time.perf_counter()
+        if self._solver is None:
+            self._build()
+        c0 = np.zeros((self.m, self.K)) if c0 is None else np.asarray(c0, float)
+        ubg = self._ubg.copy()
+        ubg[-1] = np.inf if budget is None else 0.0
+        sol = self._solver(x0=c0.ravel(), p=[1.0 / max(self.vscale * 0.01, 0.1),
+                                             0.0 if budget is None else float(budget)],
+                           lbg=self._lbg, ubg=ubg)
+        st = self._solver.stats()
+        c = sol["x"].full().ravel().reshape(self.m, self.K)
+        dx, cost, _, _, ok = self.simulate(c)
+        ok_nlp = st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        A, lb, ub = self.linear_rows()
+        g = A @ c.ravel()
+        inside = bool(np.all(g >= lb - 1e-6) and np.all(g <= ub + 1e-6))
+        fine = ActuatedCycle(self.problem, 2 * self.N, self.K)
+        dx2, cost2, _, _, ok2 = fine.simulate(c)
+        halved = ok2 and abs(dx2 - dx) <= halving_tol * max(abs(dx), 0.1) and \
+            abs(cost2 - cost) <= halving_tol * cost
+        within = budget is None or cost <= budget * (1 + 1e-6)
+        verified = bool(ok_nlp and ok and inside and halved and within)
+        msg = (f"{st['return_status']} after {st['iter_count']} iterations; Δx {dx:.5f} cm, "
+               f"⟨ΣT²⟩ {cost:.6g} N²·cm²; at half the step Δx {dx2:.5f} cm, ⟨ΣT²⟩ {cost2:.6g} "
+               f"N²·cm² (tolerance {halving_tol:g})"
+               + ("" if within else f"; ⟨ΣT²⟩ above the budget {budget:.6g}")
+               + ("" if inside else "; a joint leaves its fold limit or rate bound"))
+        point = ActuatedPoint(None if budget is None else float(budget), st["return_status"],
+                              ok_nlp, verified, dx, cost,
+                              tuple(tuple(float(v) for v in np.rad2deg(r)) for r in c),
+                              msg if verified else "NOT verified — " + msg,
+                              time.perf_counter() - t0)
+        return point, c
+
+
+class _Figures(ca.Callback):
+    """(Δx, ⟨ΣT²⟩)(c) of an :class:`ActuatedCycle`, with its exact Jacobian."""
+
+    def __init__(self, cyc, n):
+        ca.Callback.__init__(self)
+        self.cyc, self.n, self._last = cyc, n, (None, None)
+        self.construct("actuated_figures", {"enable_fd": False})
+
+    def get_n_in(self):
+        return 1
+
+    def get_n_out(self):
+        return 1
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self.n, 1)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(2, 1)
+
+    def value(self, c):
+        key = np.asarray(c, float).tobytes()
+        if self._last[0] != key:
+            out = self.cyc.figures(c)
+            self._last = (key, out if out is not None else
+                          (np.full(2, np.nan), np.full((2, self.n), np.nan)))
+        return self._last[1]
+
+    def eval(self, arg):
+        return [self.value(arg[0].full().ravel())[0]]
+
+    def has_jacobian(self):
+        return True
+
+    def get_jacobian(self, name, inames, onames, opts):
+        self._jac = _FiguresJac(self, name, opts)
+        return self._jac
+
+
+class _FiguresJac(ca.Callback):
+    def __init__(self, fig, name, opts):
+        ca.Callback.__init__(self)
+        self.fig = fig
+        self.construct(name, opts)
+
+    def get_n_in(self):
+        return 2
+
+    def get_n_out(self):
+        return 1
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self.fig.n, 1) if i == 0 else ca.Sparsity.dense(2, 1)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(2, self.fig.n)
+
+    def eval(self, arg):
+        return [self.fig.value(arg[0].full().ravel())[1]]
+
+
+def actuated_front(problem, budgets, N: int = 400, K: int | None = None, progress=None,
+                   starts: int = 3, seed: int = 0):
+    """The fully actuated family's front: max Δx per cycle at each ⟨ΣT²⟩ budget [N²·cm²]
+    (sorted from the largest), warm-started along the chain, plus the unconstrained maximum
+    first. The unconstrained maximum is the best of the straight limb and ``starts − 1`` seeded
+    random splines (within ±90°). Returns the points, unconstrained first."""
+    say = progress or (lambda msg: None)
+    cyc = ActuatedCycle(problem.replace(**{"mechanism.actuation": "all"}), N, K)
+    rng = np.random.default_rng(seed)
+    best, best_c = None, None
+    for s in range(max(1, starts)):
+        c0 = None if s == 0 else rng.uniform(-np.pi / 2, np.pi / 2, (cyc.m, cyc.K))
+        pt, c = cyc.solve(None, c0)
+        say(f"fully actuated, start {s + 1}: {pt.status}, Δx {pt.cycle_displacement_cm:.4f} cm, "
+            f"⟨ΣT²⟩ {pt.torque_cost_N2cm2:.6g} N²·cm²")
+        if pt.success and (best is None or pt.cycle_displacement_cm > best.cycle_displacement_cm):
+            best, best_c = pt, c
+    points = [best] if best is not None else []
+    c_prev = best_c
+    for b in sorted(budgets, reverse=True):
+        if best is not None and b >= best.torque_cost_N2cm2:
+            continue                                  # the budget does not bind
+        pt, c = cyc.solve(b, c_prev)
+        if not pt.success:                            # a cold retry from the straight limb
+            pt2, c2 = cyc.solve(b, None)
+            if pt2.success:
+                pt, c = pt2, c2
+        say(f"fully actuated, ⟨ΣT²⟩ ≤ {b:.6g}: {pt.status}, Δx {pt.cycle_displacement_cm:.4f} cm")
+        points.append(pt)
+        if pt.success:
+            c_prev = c
+    return points
+
+
+def displacement_at(problem, budget, N: int = 400, K: int | None = None, starts=()):
+    """The fully actuated limb's largest Δx per cycle at ⟨ΣT²⟩ ≤ budget: the best of solves
+    from the straight limb and from each knot set in ``starts`` ((m, K) [deg])."""
+    cyc = ActuatedCycle(problem.replace(**{"mechanism.actuation": "all"}), N, K)
+    best = None
+    for c0 in [None, *[np.deg2rad(np.asarray(s, float)) for s in starts]]:
+        pt, _ = cyc.solve(budget, c0)
+        if pt.success and (best is None or pt.cycle_displacement_cm > best.cycle_displacement_cm):
+            best = pt
+    return best
