@@ -326,7 +326,7 @@ def displacement_at(problem, budget, N: int = 400, K: int | None = None, starts=
     from the straight limb and from each knot set in ``starts`` ((m, K) [deg])."""
     cyc = ActuatedCycle(problem.replace(**{"mechanism.actuation": "all"}), N, K)
     best = None
-    for c0 in [None, *[np.deg2rad(np.asarray(s, float)) for s in starts]]:
+    for c0 in [None, *[np.deg2rad(np.asarray(s, float)) for s in starts]]:   # local solves
         pt, _ = cyc.solve(budget, c0)
         if pt.success and (best is None or pt.cycle_displacement_cm > best.cycle_displacement_cm):
             best = pt

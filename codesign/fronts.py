@@ -108,9 +108,10 @@ class Fraction:
 
     def sentence(self) -> str:
         return (f"the best compliant design ({self.family}, {self.compliant_cm:.4f} cm/cycle at "
-                f"⟨T²⟩ {self.torque_cost_N2cm2:.5g} N²·cm²) reaches {self.fraction:.1%} of the "
-                f"fully actuated limb's {self.actuated_cm:.4f} cm/cycle at the same torque cost"
-                + ("" if self.actuated_verified else " (that actuated point NOT verified)"))
+                f"⟨T²⟩ {self.torque_cost_N2cm2:.5g} N²·cm²) reaches at most {self.fraction:.1%} "
+                f"of the fully actuated limb's displacement at the same torque cost (its best "
+                f"converged solve there: {self.actuated_cm:.4f} cm/cycle, a local optimum"
+                + ("" if self.actuated_verified else ", NOT verified") + ")")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -177,8 +178,8 @@ def _fraction(reference, fronts, actuated, N, say) -> Fraction | None:
     if best is None:
         return None
     fam, p = best
-    near = sorted((a for a in actuated if a.success),
-                  key=lambda a: abs(a.torque_cost_N2cm2 - p.torque_cost_N2cm2))[:1]
+    near = sorted((a for a in actuated if a.success),      # the nearest two front points
+                  key=lambda a: abs(a.torque_cost_N2cm2 - p.torque_cost_N2cm2))[:2]
     say(f"fully actuated at the best compliant design's ⟨T²⟩ {p.torque_cost_N2cm2:.5g} N²·cm²")
     act = displacement_at(reference, p.torque_cost_N2cm2, N, starts=[a.knots_deg for a in near])
     if act is None:
@@ -224,12 +225,13 @@ def families_figure(fam: Families, title: str = ""):
                     [p.cycle_displacement_cm / rx for p in bad], "x", color="red", ms=8, mew=2)
     if fam.fraction is not None:
         f = fam.fraction
-        ax.annotate(f"best compliant: {f.fraction:.0%} of fully actuated\nat equal torque cost",
-                    (f.torque_cost_N2cm2 / rt, f.compliant_cm / rx),
-                    xytext=(f.torque_cost_N2cm2 / rt, 0.5 * (f.compliant_cm + f.actuated_cm) / rx),
-                    fontsize=8, ha="center", arrowprops={"arrowstyle": "->", "color": "0.3"})
-        ax.plot([f.torque_cost_N2cm2 / rt] * 2, [f.compliant_cm / rx, f.actuated_cm / rx], ":",
-                color="0.3")
+        x = f.torque_cost_N2cm2 / rt
+        ax.plot([x] * 2, [f.compliant_cm / rx, f.actuated_cm / rx], ":", color="0.3")
+        ax.plot([x], [f.actuated_cm / rx], "^", mfc="none", mec="C4", mew=1.5, ms=8,
+                label="fully actuated at the best compliant design's ⟨T²⟩")
+        ax.annotate(f"best compliant: at most {f.fraction:.0%}\nof fully actuated at equal "
+                    f"torque cost", (x, 0.5 * (f.compliant_cm + f.actuated_cm) / rx),
+                    xytext=(6, 0), textcoords="offset points", fontsize=8, va="center")
     hs = [p for p in fam.hard_stop if p.success and p.converged]
     if hs:
         sc = ax.scatter([p.torque_cost_N2cm2 / rt for p in hs],

@@ -6,6 +6,8 @@ mechanism:
   fold_limit_deg: 180.0
   fold_stiffness: 5000.0
   fold_smoothing_rad: 0.01
+  actuation: proximal
+  joint_knots: 12
 stroke:
   period_s: 1.1538461538461537
   amplitude_deg: 180
@@ -62,6 +64,9 @@ codesign:
     stroke.knots_deg:
     - -360.0
     - 360.0
+    stroke.power_fraction:
+    - 0.05
+    - 0.95
   objective: max_displacement
   torque_budget_N2cm2: null
   min_displacement_cm: null
