@@ -101,7 +101,10 @@ class _CycleFunctions:
         v = ca.DM(self.vscale) * vs
 
         def equations(ph, rt, h, p):          # step k: implicit Euler and the balance, torque
-            return (ca.vertcat(y - yp - h * v, model.residual(y, v, ph, rt, p)),
+            # (h σ) ∘ Vs, not h (σ ∘ Vs): with h a constant CasADi folded h σ into one constant,
+            # and the iterates of sensitive solves follow such last bits (measured)
+            return (ca.vertcat(y - yp - (h * ca.DM(self.vscale)) * vs,
+                               model.residual(y, v, ph, rt, p)),
                     model.torque(y, v, ph, rt, p))
         g, T = equations(ph, rt, h, p)
         ins = [yp, y, vs, p, ph, rt, h]
