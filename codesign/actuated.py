@@ -33,6 +33,7 @@ import numpy as np
 from .model import params_from_problem, stroke_grid
 from .model.assembly import build_actuated
 from .model.stroke import cycle_steps, spline_basis
+from .nlp.callbacks import Figures
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,7 +79,7 @@ class ActuatedCycle:
         self.rate_bound = np.deg2rad(st.rate_limit_deg_s)  # every motor: joint 1's limit
         self.q_bound = np.deg2rad(problem.mechanism.fold_limit_deg)
         self.vscale = 2 * omega * problem.mechanism.links * problem.mechanism.link_length_cm
-        self._solver = None
+        self._solver, self._last = None, (None, None)
 
     # -- the splines on the grid ------------------------------------------------------------
     def angles(self, c):
@@ -155,6 +156,17 @@ class ActuatedCycle:
         g_cost = np.einsum("k,kl,klij->ij", 2 * w, T.T, dT)
         return np.array([dx, cost]), np.vstack([g_dx.ravel(), g_cost.ravel()])
 
+    def _evaluate(self, c):
+        """:meth:`figures` of the last c asked for, kept (IPOPT asks for the value and the
+        Jacobian at the same point), NaN where a step's root was not found."""
+        key = np.asarray(c, float).tobytes()
+        if self._last[0] != key:
+            out = self.figures(c)
+            n = self.m * self.K
+            self._last = (key, out if out is not None else
+                          (np.full(2, np.nan), np.full((2, n), np.nan)))
+        return self._last[1]
+
     def linear_rows(self):
         """(A, lb, ub): |q_i(t_k)| ≤ fold limit and |q̇_i| ≤ the motor's rate limit
         (``stroke.max_rate_deg_s``, joint 1's) at every grid point k = 1..N, as rows in the
@@ -175,7 +187,7 @@ class ActuatedCycle:
         """IPOPT over the knots: the figures through :meth:`figures` (a callback with its
         Jacobian; a limited-memory Hessian), the grid rows linear."""
         n = self.m * self.K
-        self._cb = _Figures(self, n)
+        self._cb = Figures("actuated_figures", n, self._evaluate)
         C, P = ca.MX.sym("c", n), ca.MX.sym("par", 2)          # (Δx scale, budget)
         F = self._cb(C)
         A, lb, ub = self.linear_rows()
@@ -224,67 +236,6 @@ class ActuatedCycle:
                               msg if verified else "NOT verified — " + msg,
                               time.perf_counter() - t0)
         return point, c
-
-
-class _Figures(ca.Callback):
-    """(Δx, ⟨ΣT²⟩)(c) of an :class:`ActuatedCycle`, with its exact Jacobian."""
-
-    def __init__(self, cyc, n):
-        ca.Callback.__init__(self)
-        self.cyc, self.n, self._last = cyc, n, (None, None)
-        self.construct("actuated_figures", {"enable_fd": False})
-
-    def get_n_in(self):
-        return 1
-
-    def get_n_out(self):
-        return 1
-
-    def get_sparsity_in(self, i):
-        return ca.Sparsity.dense(self.n, 1)
-
-    def get_sparsity_out(self, i):
-        return ca.Sparsity.dense(2, 1)
-
-    def value(self, c):
-        key = np.asarray(c, float).tobytes()
-        if self._last[0] != key:
-            out = self.cyc.figures(c)
-            self._last = (key, out if out is not None else
-                          (np.full(2, np.nan), np.full((2, self.n), np.nan)))
-        return self._last[1]
-
-    def eval(self, arg):
-        return [self.value(arg[0].full().ravel())[0]]
-
-    def has_jacobian(self):
-        return True
-
-    def get_jacobian(self, name, inames, onames, opts):
-        self._jac = _FiguresJac(self, name, opts)
-        return self._jac
-
-
-class _FiguresJac(ca.Callback):
-    def __init__(self, fig, name, opts):
-        ca.Callback.__init__(self)
-        self.fig = fig
-        self.construct(name, opts)
-
-    def get_n_in(self):
-        return 2
-
-    def get_n_out(self):
-        return 1
-
-    def get_sparsity_in(self, i):
-        return ca.Sparsity.dense(self.fig.n, 1) if i == 0 else ca.Sparsity.dense(2, 1)
-
-    def get_sparsity_out(self, i):
-        return ca.Sparsity.dense(2, self.fig.n)
-
-    def eval(self, arg):
-        return [self.fig.value(arg[0].full().ravel())[1]]
 
 
 def actuated_front(problem, budgets, N: int = 400, K: int | None = None, progress=None,

@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import interrupt
 from ..simulate import limit_cycle
+from .callbacks import Figures
 from .cycle import CycleEquations
 
 
@@ -117,99 +118,14 @@ class _Slot:
     red: FeasiblePath | None = None
 
 
-class _FiguresCB(ca.Callback):
-    """(Δx, ⟨T²⟩)(d) through exact cycle solves, with an adjoint Jacobian."""
-
-    def __init__(self, slot: _Slot, nd: int):
-        ca.Callback.__init__(self)
-        self.slot, self.nd = slot, nd
-        self.construct("cycle_figures", {"enable_fd": False})
-
-    def get_n_in(self):
-        return 1
-
-    def get_n_out(self):
-        return 1
-
-    def get_sparsity_in(self, i):
-        return ca.Sparsity.dense(self.nd, 1)
-
-    def get_sparsity_out(self, i):
-        return ca.Sparsity.dense(2, 1)
-
-    def eval(self, arg):
-        return [self.slot.red.eval(arg[0].full().ravel())[0]]
-
-    def has_jacobian(self):
-        return True
-
-    def get_jacobian(self, name, inames, onames, opts):
-        self._jac = _FiguresJacCB(self.slot, self.nd, name, opts)
-        return self._jac
-
-
-class _FiguresJacCB(ca.Callback):
-    def __init__(self, slot, nd, name, opts):
-        ca.Callback.__init__(self)
-        self.slot, self.nd = slot, nd
-        self.construct(name, opts)
-
-    def get_n_in(self):
-        return 2
-
-    def get_n_out(self):
-        return 1
-
-    def get_sparsity_in(self, i):
-        return ca.Sparsity.dense(self.nd, 1) if i == 0 else ca.Sparsity.dense(2, 1)
-
-    def get_sparsity_out(self, i):
-        return ca.Sparsity.dense(2, self.nd)
-
-    def eval(self, arg):
-        return [self.slot.red.eval(arg[0].full().ravel())[1]]
-
-    def has_jacobian(self):
-        return True
-
-    def get_jacobian(self, name, inames, onames, opts):
-        self._hess = _FiguresHessCB(self.slot, self.nd, name, opts)
-        return self._hess
-
-
-class _FiguresHessCB(ca.Callback):
-    """Second derivatives of (Δx, ⟨T²⟩): exact, by second-order adjoints."""
-
-    def __init__(self, slot, nd, name, opts):
-        ca.Callback.__init__(self)
-        self.slot, self.nd = slot, nd
-        self.construct(name, opts)
-
-    def get_n_in(self):
-        return 3
-
-    def get_n_out(self):
-        return 2
-
-    def get_sparsity_in(self, i):
-        return [ca.Sparsity.dense(self.nd, 1), ca.Sparsity.dense(2, 1),
-                ca.Sparsity.dense(2, self.nd)][i]
-
-    def get_sparsity_out(self, i):
-        return ca.Sparsity.dense(2 * self.nd, self.nd) if i == 0 else ca.Sparsity(2 * self.nd, 2)
-
-    def eval(self, arg):
-        H = self.slot.red.hessian(arg[0].full().ravel())     # (2, nd, nd)
-        return [H.transpose(1, 0, 2).reshape(2 * self.nd, self.nd), ca.DM(2 * self.nd, 2)]
-
-
 def _build(objective, nd: int, ipopt_opts: dict, warm: bool, lin=None):
     """The feasible-path IPOPT solver over d with parameters (figure scales (2), bound), its
     callbacks evaluating whichever FeasiblePath the returned slot holds; ``lin`` = the stroke's
     linear rows (A, lb, ub) (:meth:`DesignSpace.stroke_constraints`), ahead of the objective's
     constraint."""
     slot = _Slot()
-    cb = _FiguresCB(slot, nd)
+    cb = Figures("cycle_figures", nd, lambda d: slot.red.eval(d),
+                 lambda d: slot.red.hessian(d))
     D, P = ca.MX.sym("d", nd), ca.MX.sym("par", 3)
     F = cb(D)
     nlp = {"x": D, "p": P, "f": objective.cost(F, P[:2])}
