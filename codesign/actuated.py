@@ -15,12 +15,16 @@ displacement per cycle Δx = Σ h_k v_k [cm] and the torque cost summed over the
 ⟨ΣT²⟩ = Σ_k (h_k/T) Σ_j T_{j,k}² [N²·cm²] — for the compliant limb the same sum has only the
 proximal motor's term, so the two costs measure the same thing: what the motors supply.
 
-The NLP over (c, v) — maximise Δx, or maximise Δx with ⟨ΣT²⟩ ≤ budget (an ε-constraint point) —
-is solved by IPOPT with the exact Hessian; the joint rates are bounded like the compliant cycle
-NLP's (|q̇| ≤ 12 ω). No periodicity constraint is needed: the splines are periodic and the
-balance does not depend on the body's position. Verification: the optimised splines are
-re-simulated on the NLP's grid (each step's balance solved by Newton on its own) and on the grid
-with half the step; the figures must agree within the solve options' tolerances.
+The NLP over the knots c — maximise Δx, or maximise Δx with ⟨ΣT²⟩ ≤ budget (an ε-constraint
+point) — is solved by IPOPT with a limited-memory Hessian: for given c each step's speed v_k is
+found by bisection (:meth:`ActuatedCycle.simulate`) and its derivative by the implicit-function
+theorem step by step (:meth:`ActuatedCycle.figures`); |q_i| ≤ fold limit and
+|q̇_i| ≤ ``stroke.max_rate_deg_s`` (every motor has joint 1's rate limit) are linear rows at every
+grid point. No periodicity constraint is needed: the splines are periodic and the balance does
+not depend on the body's position. (A full-space NLP over knots, angles and speeds with the
+exact Hessian did not converge in 500 iterations: measured.) Verification: IPOPT converged, the
+splines within their rows, the budget held, and the figures on the grid with half the step
+within ``halving_tol``.
 """
 from __future__ import annotations
 
@@ -32,7 +36,7 @@ import numpy as np
 
 from .model import params_from_problem, stroke_grid
 from .model.assembly import build_actuated
-from .model.stroke import cycle_steps, spline_basis
+from .model.stroke import cycle_steps, spline_basis, stroke_rate
 from .nlp.callbacks import Figures
 
 
@@ -69,17 +73,16 @@ class ActuatedCycle:
         self.m = problem.mechanism.passive_joints
         self.fn = build_actuated(problem)
         self.p = params_from_problem(problem)
-        t, self.phi = stroke_grid(problem, self.N, 1)
+        self.phi = stroke_grid(problem, self.N, 1)[1]
         self.h = cycle_steps(problem.stroke, self.N)
-        self.t = np.r_[0.0, np.cumsum(self.h)]
         self.B = spline_basis(K, np.arange(self.N + 1) / self.N)   # (N+1, K), uniform phases
         st = problem.stroke
-        swing = st.amplitude_deg if st.shape == "triangle" else st.range_deg[1] - st.range_deg[0]
-        omega = 2 * np.deg2rad(swing) / st.period_s
+        omega = stroke_rate(st)
         self.rate_bound = np.deg2rad(st.rate_limit_deg_s)  # every motor: joint 1's limit
         self.q_bound = np.deg2rad(problem.mechanism.fold_limit_deg)
         self.vscale = 2 * omega * problem.mechanism.links * problem.mechanism.link_length_cm
-        self._solver, self._last = None, (None, None)
+        self.rows = self.linear_rows()
+        self._solver, self._last, self._fine = None, (None, None), None
 
     # -- the splines on the grid ------------------------------------------------------------
     def angles(self, c):
@@ -190,7 +193,7 @@ class ActuatedCycle:
         self._cb = Figures("actuated_figures", n, self._evaluate)
         C, P = ca.MX.sym("c", n), ca.MX.sym("par", 2)          # (Δx scale, budget)
         F = self._cb(C)
-        A, lb, ub = self.linear_rows()
+        A, lb, ub = self.rows
         nlp = {"x": C, "p": P, "f": -F[0] * P[0], "g": ca.vertcat(ca.mtimes(ca.DM(A), C),
                                                                  F[1] - P[1])}
         opts = {"print_time": False, "show_eval_warnings": False,
@@ -200,7 +203,7 @@ class ActuatedCycle:
         self._solver = ca.nlpsol("actuated", "ipopt", nlp, opts)
         self._lbg, self._ubg = np.r_[lb, -np.inf], np.r_[ub, 0.0]
 
-    def solve(self, budget=None, c0=None, halving_tol: float = 0.02, rel_tol: float = 0.01):
+    def solve(self, budget=None, c0=None, halving_tol: float = 0.02):
         """Max Δx, with ⟨ΣT²⟩ ≤ budget when given, from knots c0 (m, K) [rad] (default: the
         straight limb). Returns (ActuatedPoint, c)."""
         t0 = time.perf_counter()
@@ -216,11 +219,12 @@ class ActuatedCycle:
         c = sol["x"].full().ravel().reshape(self.m, self.K)
         dx, cost, _, _, ok = self.simulate(c)
         ok_nlp = st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-        A, lb, ub = self.linear_rows()
+        A, lb, ub = self.rows
         g = A @ c.ravel()
         inside = bool(np.all(g >= lb - 1e-6) and np.all(g <= ub + 1e-6))
-        fine = ActuatedCycle(self.problem, 2 * self.N, self.K)
-        dx2, cost2, _, _, ok2 = fine.simulate(c)
+        if self._fine is None:                        # the grid with half the step, once
+            self._fine = ActuatedCycle(self.problem, 2 * self.N, self.K)
+        dx2, cost2, _, _, ok2 = self._fine.simulate(c)
         halved = ok2 and abs(dx2 - dx) <= halving_tol * max(abs(dx), 0.1) and \
             abs(cost2 - cost) <= halving_tol * cost
         within = budget is None or cost <= budget * (1 + 1e-6)

@@ -167,7 +167,7 @@ def all_fronts(reference: Problem, options: SolveOptions | None = None, points: 
 
 def _fraction(reference, fronts, actuated, N, say) -> Fraction | None:
     """The best compliant design against the fully actuated limb at its torque cost (solved
-    from the straight limb and from the nearest fully actuated point's splines)."""
+    from the straight limb and from the splines of the two front points nearest in cost)."""
     from .actuated import displacement_at
     best = None
     for fam, front in fronts.items():

@@ -339,7 +339,7 @@ def limit_cycle(problem: Problem, *, steps_per_cycle: int | None = None, y0=None
         if dq <= tol and dd <= tol:
             break
     converged = dq <= tol and dd <= tol
-    t2_last = time_mean(tr.torque[-N:] ** 2, tr.t[-N - 1:])
+    t2_last = res.last_cycle_torque_cost_N2cm2
     msg = (f"cycle repeated after {done} cycles (Δq {dq:.1e} rad, Δ(Δx) {dd:.1e} cm)"
            if converged else f"cycle did not repeat to {tol:g} within {max_cycles} cycles "
                              f"(last Δq {dq:.1e} rad, Δ(Δx) {dd:.1e} cm)")

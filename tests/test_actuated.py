@@ -64,7 +64,7 @@ def test_an_optimised_motion_holds_its_budget_and_limits(reference):
     pt, c = cyc.solve(budget, c)
     assert pt.success and pt.verified, pt.message
     assert pt.torque_cost_N2cm2 <= budget * (1 + 1e-6)
-    A, lb, ub = cyc.linear_rows()
+    A, lb, ub = cyc.rows
     g = A @ c.ravel()
     assert np.all(g >= lb - 1e-6) and np.all(g <= ub + 1e-6)
     assert pt.cycle_displacement_cm < free.cycle_displacement_cm

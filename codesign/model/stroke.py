@@ -69,24 +69,38 @@ def stroke_function(stroke):
     return phi
 
 
-def warped(stroke, steps_per_cycle: int) -> bool:
+def stroke_rate(stroke) -> float:
+    """ω = 2 × swing / T [rad/s], the scale of the stroke's speeds: the paper's triangle's rate
+    (swing = amplitude_deg), or for a spline the rate that sweeps its range twice a period."""
+    swing = stroke.amplitude_deg if stroke.shape == "triangle" else \
+        stroke.range_deg[1] - stroke.range_deg[0]
+    return 2 * np.deg2rad(swing) / stroke.period_s
+
+
+def warped(stroke) -> bool:
     """Whether the stroke is sampled on the reversal-aligned grid (a triangle with f ≠ ½)."""
     return stroke.shape == "triangle" and stroke.power_fraction != 0.5
+
+
+def triangle_steps(f: float, T: float, N: int) -> np.ndarray:
+    """The reversal-aligned grid's step lengths [s]: N/2 of f T/(N/2), then the rest of
+    (1 − f) T/(N − N/2) (module docstring)."""
+    n1 = N // 2
+    return np.r_[np.full(n1, f * T / n1), np.full(N - n1, (1.0 - f) * T / (N - n1))]
 
 
 def cycle_steps(stroke, steps_per_cycle: int) -> np.ndarray:
     """The step lengths h_k [s] of one cycle, k = 1..N (module docstring)."""
     N, T = steps_per_cycle, stroke.period_s
-    if not warped(stroke, N):
+    if not warped(stroke):
         return np.full(N, T / N)
-    n1, f = N // 2, stroke.power_fraction
-    return np.r_[np.full(n1, f * T / n1), np.full(N - n1, (1.0 - f) * T / (N - n1))]
+    return triangle_steps(stroke.power_fraction, T, N)
 
 
 def cycle_grid(stroke, steps_per_cycle: int):
     """Times t_0..t_N [s] and φ1 [rad] of one cycle on the stroke's grid (module docstring)."""
     N, T = steps_per_cycle, stroke.period_s
-    if not warped(stroke, N):
+    if not warped(stroke):
         t = np.arange(N + 1) * (T / N)
         one = stroke_at_phase(stroke, np.arange(N) / N)
         return t, np.append(one, one[0])
@@ -103,7 +117,7 @@ def stroke_grid(problem, steps_per_cycle: int, cycles: int):
     k = 0..cycles·N (module docstring). Each cycle repeats the first exactly."""
     T, N = problem.stroke.period_s, steps_per_cycle
     t1, phi1 = cycle_grid(problem.stroke, N)
-    if not warped(problem.stroke, N):
+    if not warped(problem.stroke):
         k = np.arange(cycles * N + 1)
         return k * (T / N), np.append(np.tile(phi1[:-1], cycles), phi1[0])
     t = np.concatenate([c * T + t1[:-1] for c in range(cycles)] + [[cycles * T]])

@@ -36,6 +36,7 @@ import scipy.sparse.linalg as spla
 from ..cache import DEFAULT
 from ..compile import native
 from ..model import build_model, stroke_grid, structure_key
+from ..model.stroke import stroke_rate
 from .design import DesignSpace, ModelInputs
 
 
@@ -81,9 +82,8 @@ class _CycleFunctions:
         self.model = model = build_model(problem)
         ny, m = model.ny, model.ny - 1
         self.layout = CycleLayout(ny, N)
-        st = problem.stroke                      # the scale of stroke speeds: the triangle's
-        swing = st.amplitude_deg if st.shape == "triangle" else st.range_deg[1] - st.range_deg[0]
-        omega = 2 * np.deg2rad(swing) / st.period_s
+        st = problem.stroke
+        omega = stroke_rate(st)                  # the scale of stroke speeds: the triangle's
         reach = problem.mechanism.links * problem.mechanism.link_length_cm
         self.vscale = np.r_[2 * omega * reach, np.full(m, 4 * omega)]
         # bounds of the joint NLP: |ẋ| ≤ 2 × tip speed, |q̇| ≤ 12ω (soft distal joints reach

@@ -85,7 +85,6 @@ class DesignSpace:
     period_s: float = 1.0   # the stroke's period (phases of the grid)
     stroke_limits: tuple = (0.0, 0.0, 0.0)   # range lo, hi [rad] and rate limit [rad/s]
     fraction: int = -1      # index of the power-fraction variable, −1 when f is not free
-    amplitude: float = 0.0  # the triangle's amplitude A [rad] (for f)
 
     @property
     def size(self) -> int:
@@ -157,8 +156,7 @@ class DesignSpace:
                   np.deg2rad(st.rate_limit_deg_s))
         return DesignSpace(tuple(names), tuple(fields), np.array(lo, float), np.array(hi, float),
                            S, np.array(conv, float), p, tuple(uniform), dict(spring.tied),
-                           tuple(knots), float(st.period_s), limits, fraction,
-                           float(np.deg2rad(st.amplitude_deg)))
+                           tuple(knots), float(st.period_s), limits, fraction)
 
     # --- maps --------------------------------------------------------------------------
     def value(self, d):
@@ -209,17 +207,14 @@ class DesignSpace:
         Fixed unless the power fraction is free; then the reversal-aligned grid of
         :mod:`codesign.model.stroke`, h_k = f T/(N/2) on the power stroke and (1 − f) T/(N/2) on
         the recovery, with f = lo + (hi − lo) d_f."""
-        from ..model.stroke import cycle_steps
-        h0 = cycle_steps(stroke, N)
+        from ..model.stroke import cycle_steps, triangle_steps
         B = np.zeros((N, self.size))
         if self.fraction < 0:
-            return h0, B
+            return cycle_steps(stroke, N), B
         i, n1, T = self.fraction, N // 2, stroke.period_s
         w = np.r_[np.full(n1, T / n1), np.full(N - n1, -T / (N - n1))]    # dh_k/df
-        h0 = np.r_[np.full(n1, self.lo[i] * T / n1), np.full(N - n1, (1 - self.lo[i]) * T /
-                                                             (N - n1))]
         B[:, i] = w * (self.hi[i] - self.lo[i])
-        return h0, B
+        return triangle_steps(self.lo[i], T, N), B
 
     def stroke_constraints(self, t, h):
         """(A, lb, ub): the stroke's limits at every grid point as linear rows in d —

@@ -2,12 +2,13 @@
 
 Variables, a named layout (:class:`JointLayout`): the cycle's states Y (ny × (N+1)), scaled
 velocities Vs (ny × N), the scaled design d (nd), and — when the objective needs it
-(:meth:`codesign.nlp.objectives.Objective.needs_torque_sum`) — a running sum S (N) of (h_k/T) T_k².
-Constraints: the cycle equations C(w, d) = 0 of :mod:`codesign.nlp.cycle` (the same CasADi step
-function the simulator's residual is built from), S_k − S_{k−1} − (h_k/T) T_k² = 0 (S_0 = 0) when S is
-carried, the stroke's range and rate rows (knots free), |T_k| ≤ ``stroke.max_torque_Ncm`` at
-every grid point when the problem sets a torque limit (the feasible path does not see it: this
-stage is the one that holds it), and the objective's inequality g(Δx, ⟨T²⟩) ≤ bound. Bounds: d ∈ [0, 1], the cycle's
+(:meth:`codesign.nlp.objectives.Objective.needs_torque_sum`) — a running sum S (N) of
+(h_k/T) T_k². Constraints: the cycle equations C(w, d) = 0 of :mod:`codesign.nlp.cycle` (the
+same CasADi step function the simulator's residual is built from), S_k − S_{k−1} − (h_k/T) T_k²
+= 0 (S_0 = 0) when S is carried, the stroke's range and rate rows (knots free),
+|T_k| ≤ ``stroke.max_torque_Ncm`` at every grid point when the problem sets a torque limit (the
+feasible path does not see it: this stage is the one that holds it), and the objective's
+inequality g(Δx, ⟨T²⟩) ≤ bound. Bounds: d ∈ [0, 1], the cycle's
 |Vs| and |q| bounds of :class:`CycleEquations` (they keep trial points out of the saturated regime).
 
 It is started from the feasible-path optimum with multipliers from the adjoints, so IPOPT's KKT
@@ -80,8 +81,8 @@ def joint_key(eq: CycleEquations, problem, objective, ipopt_opts: dict):
 def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     """The joint NLP as an IPOPT solver over MX (construction ~0.5 s; an SX expansion with the
     exact Hessian took 12 s). Parameters P = (p_fixed, figure scales (2), bound, the stroke φ1 on
-    the grid, the grid's step lengths), so one solver serves every numeric variant of the problem (drag, depth, budget,
-    the stroke's shape)."""
+    the grid, the grid's step lengths), so one solver serves every numeric variant of the
+    problem (drag, depth, budget, the stroke's shape)."""
     N, ny, nd = eq.N, eq.layout.ny, eq.space.size
     npar = eq.model.layout.size
     lay = JointLayout(ny, N, nd, objective.needs_torque_sum())
@@ -178,7 +179,8 @@ def solve_joint(nlp: JointNLP, eq: CycleEquations, w, d, scales, bound, lam_g0, 
     x0[b["d"]] = d
     if lay.running_sum:
         T = eq.residual(w, d)[1]
-        x0[b["S"]] = np.cumsum(T ** 2) / eq.N if eq.uniform else np.cumsum(eq.weights(d) * T ** 2)
+        x0[b["S"]] = (np.cumsum(T ** 2) / eq.N if eq.uniform else
+                      np.cumsum(eq.weights(d) * T ** 2))
     par = np.r_[eq.space.p_fixed, scales, bound if bound is not None else 0.0, eq.phi0, eq.h0]
     try:
         sol = nlp.solver(x0=x0, p=par, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg,

@@ -5,8 +5,8 @@ the straight start until the cycle repeats (:func:`codesign.simulate.limit_cycle
 (b) with half the time step (twice the steps per cycle). It is ``verified`` only if Δx and ⟨T²⟩
 of (a) and (b) agree with the NLP's within ``verify_rel_tol``, those of (c) within
 ``halving_rel_tol``, and (b)'s torque stays within ``stroke.max_torque_Ncm`` when one is set:
-re-simulating on the NLP's own grid cannot see a time step that is too coarse (20 steps per cycle reported 2.911 cm/cycle where 4000 give 4.004), (c) bounds that
-error. The displacement's differences are relative to max(|Δx|, ``verify_floor_cm``) (a
+re-simulating on the NLP's own grid cannot see a time step that is too coarse (20 steps per
+cycle reported 2.911 cm/cycle where 4000 give 4.004), (c) bounds that error. The displacement's differences are relative to max(|Δx|, ``verify_floor_cm``) (a
 relative test of a zero displacement, e.g. of symmetric springs, is meaningless without a
 floor). Measured halving changes of the uniform optimum (k− = 92.48): 0.83 % at 400 steps per
 cycle, 1.56 % at 200, 2.9 % at 100, 16 % at 20.
