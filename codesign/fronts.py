@@ -213,7 +213,9 @@ def families_figure(fam: Families, title: str = ""):
         bad = ~ok & np.isfinite(dx) & np.isfinite(t2)
         if bad.any():
             ax.plot(t2[bad] / rt, dx[bad] / rx, "x", color="red", ms=8, mew=2)
-    act = sorted((p for p in fam.actuated if p.success), key=lambda p: p.torque_cost_N2cm2)
+    act = sorted((p for p in fam.actuated                # failed points too: as crosses
+                  if np.isfinite(p.cycle_displacement_cm) and np.isfinite(p.torque_cost_N2cm2)),
+                 key=lambda p: p.torque_cost_N2cm2)
     if act:
         good = [p for p in act if p.verified]
         ax.plot([p.torque_cost_N2cm2 / rt for p in good],
