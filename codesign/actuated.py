@@ -67,8 +67,8 @@ class ActuatedCycle:
     """The fully actuated cycle of ``problem`` on N steps: the IPOPT solver (built once) and
     the forward simulation of given splines."""
 
-    def __init__(self, problem, N: int, K: int | None = None):
-        self.problem, self.N = problem, int(N)
+    def __init__(self, problem, N: int, K: int | None = None, hessian: str = "exact"):
+        self.problem, self.N, self.hessian_mode = problem, int(N), hessian
         self.K = K = int(K or problem.mechanism.joint_knots)
         self.m = problem.mechanism.passive_joints
         self.fn = build_actuated(problem)
@@ -99,7 +99,12 @@ class ActuatedCycle:
         """Each step's balance R_x = 0 solved for v_k (the steps are independent: nothing
         depends on the body's position) by bisection on [−2σ, 2σ], σ = 2 ω n L: the medium and
         the body resist the body's speed, so R_x decreases in v_k and its root is bracketed.
-        Returns (Δx [cm], ⟨ΣT²⟩ [N²·cm²], v, T, ok)."""
+        (Newton's method, safeguarded, took as long: the smoothed body drag makes R_x nearly
+        kinked at v = 0, measured.) Returns (Δx [cm], ⟨ΣT²⟩ [N²·cm²], v, T, ok); the last
+        answer is kept (the figures and the Hessian ask at the same knots)."""
+        key = np.asarray(c, float).tobytes()
+        if getattr(self, "_sim_last", (None,))[0] == key:
+            return self._sim_last[1]
         if not hasattr(self, "_sim"):
             self._sim = self.fn.map(self.N)
         f = self._sim
@@ -119,7 +124,8 @@ class ActuatedCycle:
         Rv, T = (np.asarray(a) for a in f(*args))
         ok = bool(bracketed.all() and np.all(np.isfinite(Rv)) and np.max(np.abs(Rv)) <= tol)
         cost = float((self.h / self.h.sum()) @ np.sum(T ** 2, axis=0))
-        return float(self.h @ v), cost, v, T, ok
+        self._sim_last = (key, (float(self.h @ v), cost, v, T, ok))
+        return self._sim_last[1]
 
     # -- the figures and their gradients in the knots ------------------------------------------
     def _jac_fn(self):
@@ -159,6 +165,53 @@ class ActuatedCycle:
         g_cost = np.einsum("k,kl,klij->ij", 2 * w, T.T, dT)
         return np.array([dx, cost]), np.vstack([g_dx.ravel(), g_cost.ravel()])
 
+    def _hess_fn(self):
+        """Per step, the second derivatives of v_k and of Σ_j T_{j,k}² in z_k = (q_k, q̇_k) along
+        the balance R_k = 0: for f(v(z), z) with R(v(z), z) = 0,
+        d²f/dz² = Zᵀ (∇²f + μ ∇²R) Z with Z = [v_z; I], v_z = −R_z/R_v, μ = −f_v/R_v
+        (∇² over (v, z)), the reduced Hessian of one equality constraint."""
+        if not hasattr(self, "_hess"):
+            ins = self.fn.sx_in()
+            v, q, qd = ins[0], ins[1], ins[2]
+            R, T = self.fn(*ins)
+            y, z = ca.vertcat(v, q, qd), ca.vertcat(q, qd)
+            C = ca.sumsqr(T)
+            HR, gR = ca.hessian(R, y)
+            HC, gC = ca.hessian(C, y)
+            Rv, Rz = gR[0], gR[1:]
+            Z = ca.vertcat((-Rz / Rv).T, ca.SX.eye(z.numel()))
+            H_dx = Z.T @ ((-1 / Rv) * HR) @ Z
+            H_c = Z.T @ (HC + (-gC[0] / Rv) * HR) @ Z
+            self._hess = ca.Function("actuated_hess", ins, [H_dx, H_c]).map(self.N)
+        return self._hess
+
+    def hessian(self, c):
+        """The Hessians (2, m·K, m·K) of (Δx, ⟨ΣT²⟩) in the knots c (joint-major): per step
+        :meth:`_hess_fn`'s (2m × 2m) blocks taken to the knots through q_k = B_k c_i and
+        q̇_k = D_k c_i, weighted h_k (Δx) and h_k/T (⟨ΣT²⟩). NaN where a step's root was not
+        found."""
+        c = np.asarray(c, float).reshape(self.m, self.K)
+        n, m, N = self.m * self.K, self.m, self.N
+        dx, cost, v, _, ok = self.simulate(c)
+        if not ok:
+            return np.full((2, n, n), np.nan)
+        H = [np.asarray(a).reshape(2 * m, N, 2 * m).transpose(1, 0, 2)      # (N, 2m, 2m)
+             for a in self._hess_fn()(*self._step_args(self.angles(c), v))]
+        B = self.B[1:]
+        D = (self.B[1:] - self.B[:-1]) / self.h[:, None]
+        P = (B, D)                            # ∂q_k/∂c_i = B_k, ∂q̇_k/∂c_i = D_k (N, K)
+        K = self.K
+        out = []
+        for Hk, w in zip(H, (self.h, self.h / self.h.sum())):
+            G = np.zeros((m, m, K, K))
+            for a in range(2):
+                for b in range(2):
+                    X = (w[:, None, None] * Hk[:, a * m:(a + 1) * m, b * m:(b + 1) * m])
+                    Y = P[a][:, :, None] * P[b][:, None, :]                   # (N, K, K)
+                    G += (X.reshape(N, m * m).T @ Y.reshape(N, K * K)).reshape(m, m, K, K)
+            out.append(G.transpose(0, 2, 1, 3).reshape(n, n))
+        return np.array(out)
+
     def _evaluate(self, c):
         """:meth:`figures` of the last c asked for, kept (IPOPT asks for the value and the
         Jacobian at the same point), NaN where a step's root was not found."""
@@ -190,7 +243,9 @@ class ActuatedCycle:
         """IPOPT over the knots: the figures through :meth:`figures` (a callback with its
         Jacobian; a limited-memory Hessian), the grid rows linear."""
         n = self.m * self.K
-        self._cb = Figures("actuated_figures", n, self._evaluate)
+        exact = self.hessian_mode == "exact"
+        self._cb = Figures("actuated_figures", n, self._evaluate,
+                           self.hessian if exact else None)
         C, P = ca.MX.sym("c", n), ca.MX.sym("par", 2)          # (Δx scale, budget)
         F = self._cb(C)
         A, lb, ub = self.rows
@@ -198,43 +253,75 @@ class ActuatedCycle:
                                                                  F[1] - P[1])}
         opts = {"print_time": False, "show_eval_warnings": False,
                 "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-7, "max_iter": 400,
-                          "hessian_approximation": "limited-memory",
+                          "hessian_approximation": "exact" if exact else "limited-memory",
                           "nlp_scaling_method": "none"}}
         self._solver = ca.nlpsol("actuated", "ipopt", nlp, opts)
         self._lbg, self._ubg = np.r_[lb, -np.inf], np.r_[ub, 0.0]
 
-    def solve(self, budget=None, c0=None, halving_tol: float = 0.02):
+    def _feasible(self, c, cost, budget) -> bool:
+        A, lb, ub = self.rows
+        g = A @ np.asarray(c, float).ravel()
+        return bool(np.all(g >= lb - 1e-6) and np.all(g <= ub + 1e-6)
+                    and (budget is None or cost <= budget * (1 + 1e-6)))
+
+    def _ipopt(self, budget, c0):
+        ubg = self._ubg.copy()
+        ubg[-1] = np.inf if budget is None else 0.0
+        sol = self._solver(x0=np.asarray(c0, float).ravel(),
+                           p=[1.0 / max(self.vscale * 0.01, 0.1),
+                              0.0 if budget is None else float(budget)],
+                           lbg=self._lbg, ubg=ubg)
+        st = self._solver.stats()
+        return sol["x"].full().ravel().reshape(self.m, self.K), st["return_status"], \
+            int(st["iter_count"])
+
+    def solve(self, budget=None, c0=None, halving_tol: float = 0.02, resolves: int = 3):
         """Max Δx, with ⟨ΣT²⟩ ≤ budget when given, from knots c0 (m, K) [rad] (default: the
-        straight limb). Returns (ActuatedPoint, c)."""
+        straight limb). Returns (ActuatedPoint, c).
+
+        A converged solve is repeated from its own optimum, up to ``resolves`` times, while that
+        raises Δx by more than 1e-4 (relative): IPOPT moves a start off its active rows (into
+        the barrier's interior), which lets it leave a local optimum — from a converged 17.920
+        cm/cycle the repeat reached 19.240 (reference, N = 400, measured). A repeat that ends
+        lower, or does not converge, is discarded. An answer worse than a feasible start is
+        reported as ``worse_than_seen``, not as an optimum."""
         t0 = time.perf_counter()
         if self._solver is None:
             self._build()
         c0 = np.zeros((self.m, self.K)) if c0 is None else np.asarray(c0, float)
-        ubg = self._ubg.copy()
-        ubg[-1] = np.inf if budget is None else 0.0
-        sol = self._solver(x0=c0.ravel(), p=[1.0 / max(self.vscale * 0.01, 0.1),
-                                             0.0 if budget is None else float(budget)],
-                           lbg=self._lbg, ubg=ubg)
-        st = self._solver.stats()
-        c = sol["x"].full().ravel().reshape(self.m, self.K)
+        dx0, cost0, _, _, ok0 = self.simulate(c0)
+        start_ok = ok0 and self._feasible(c0, cost0, budget)
+        c, status, iters = self._ipopt(budget, c0)
         dx, cost, _, _, ok = self.simulate(c)
-        ok_nlp = st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-        A, lb, ub = self.rows
-        g = A @ c.ravel()
-        inside = bool(np.all(g >= lb - 1e-6) and np.all(g <= ub + 1e-6))
+        ok_nlp = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        repeats = 0
+        while ok_nlp and repeats < resolves:
+            c2, status2, it2 = self._ipopt(budget, c)
+            iters, repeats = iters + it2, repeats + 1
+            dx2, cost2, _, _, ok2 = self.simulate(c2)
+            better = (status2 in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and ok2
+                      and self._feasible(c2, cost2, budget) and dx2 > dx + 1e-4 * abs(dx))
+            if not better:
+                break
+            c, dx, cost, ok = c2, dx2, cost2, ok2
+        inside = self._feasible(c, 0.0, None)
         if self._fine is None:                        # the grid with half the step, once
             self._fine = ActuatedCycle(self.problem, 2 * self.N, self.K)
         dx2, cost2, _, _, ok2 = self._fine.simulate(c)
         halved = ok2 and abs(dx2 - dx) <= halving_tol * max(abs(dx), 0.1) and \
             abs(cost2 - cost) <= halving_tol * cost
         within = budget is None or cost <= budget * (1 + 1e-6)
+        worse = start_ok and dx < dx0 - 1e-6 * max(abs(dx0), 1.0)
+        if worse:
+            status, ok_nlp = "worse_than_seen", False
         verified = bool(ok_nlp and ok and inside and halved and within)
-        msg = (f"{st['return_status']} after {st['iter_count']} iterations; Δx {dx:.5f} cm, "
+        msg = (f"{status} after {iters} iterations ({1 + repeats} IPOPT solves); Δx {dx:.5f} cm, "
                f"⟨ΣT²⟩ {cost:.6g} N²·cm²; at half the step Δx {dx2:.5f} cm, ⟨ΣT²⟩ {cost2:.6g} "
                f"N²·cm² (tolerance {halving_tol:g})"
                + ("" if within else f"; ⟨ΣT²⟩ above the budget {budget:.6g}")
-               + ("" if inside else "; a joint leaves its fold limit or rate bound"))
-        point = ActuatedPoint(None if budget is None else float(budget), st["return_status"],
+               + ("" if inside else "; a joint leaves its fold limit or rate bound")
+               + (f"; its start, within every bound, had Δx {dx0:.5f} cm" if worse else ""))
+        point = ActuatedPoint(None if budget is None else float(budget), status,
                               ok_nlp, verified, dx, cost,
                               tuple(tuple(float(v) for v in np.rad2deg(r)) for r in c),
                               msg if verified else "NOT verified — " + msg,

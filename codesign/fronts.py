@@ -182,6 +182,13 @@ def _fraction(reference, fronts, actuated, N, say) -> Fraction | None:
                   key=lambda a: abs(a.torque_cost_N2cm2 - p.torque_cost_N2cm2))[:2]
     say(f"fully actuated at the best compliant design's ⟨T²⟩ {p.torque_cost_N2cm2:.5g} N²·cm²")
     act = displacement_at(reference, p.torque_cost_N2cm2, N, starts=[a.knots_deg for a in near])
+    # a verified front point within that cost is a fully actuated motion there too: the
+    # fraction is measured against the best motion seen, not only the last solve's
+    seen = [a for a in actuated if a.verified and a.torque_cost_N2cm2 <= p.torque_cost_N2cm2
+            * (1 + 1e-6) and (act is None or a.cycle_displacement_cm > act.cycle_displacement_cm)]
+    if seen:
+        act = max(seen, key=lambda a: a.cycle_displacement_cm)
+        say(f"  a front point within that cost is better: {act.cycle_displacement_cm:.4f} cm")
     if act is None:
         say("  no fully actuated solve converged at that cost")
         return None
@@ -277,8 +284,13 @@ def pareto_figure(front: ParetoFront, title: str = ""):
     bad = ~ok
     if bad.any():
         ax.plot(t2[bad], dx[bad], "x", color="red", ms=8, mew=2, label="failed or not verified")
+    for r, marker in zip(front.references, ("*", "D")):
+        if np.isfinite(r["cycle_displacement_cm"]):
+            ax.plot([r["torque_cost_N2cm2"]], [r["cycle_displacement_cm"]], marker,
+                    ms=13 if marker == "*" else 8, mfc="none", mec="k", mew=1.3,
+                    label=r["label"] + ("" if r["converged"] else ", limit cycle NOT converged"))
     ax.set_xlabel("torque cost ⟨T²⟩ [N²·cm²]")
-    ax.set_ylabel("displacement per cycle Δx [cm]")
+    ax.set_ylabel("displacement per cycle Δx [cm/cycle]")
     ax.set_title(title or f"{front.name}: free {', '.join(front.free)}", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)

@@ -84,12 +84,13 @@ class ParetoFront:
     problem: Problem | None = field(default=None, repr=False)
     options: SolveOptions | None = field(default=None, repr=False)
     provenance: dict = field(default_factory=dict, repr=False)
+    references: tuple = ()          # the problem as given, the paper's triangle: limit cycles
 
     def summary(self) -> dict:
         """The JSON summary, as ``pareto.json`` holds it."""
         return {"kind": "pareto", "problem": self.name, "free": list(self.free),
                 "points": [p.row() for p in self.points], "wall_time_s": self.wall_time_s,
-                "iterations": self.iterations,
+                "iterations": self.iterations, "references": list(self.references),
                 "options": None if self.options is None else self.options.to_dict(),
                 "provenance": self.provenance}
 
@@ -214,6 +215,10 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
 
     t0 = time.perf_counter()
     top = run("max_displacement")
+    refs = reference_points(problem, options.steps_per_cycle)
+    for r in refs:
+        say(f"{r['label']}: Δx {r['cycle_displacement_cm']:.4f} cm at ⟨T²⟩ "
+            f"{r['torque_cost_N2cm2']:.5g} N²·cm² ({r['message']})")
     out = [_point(top, "max_displacement", None, False, t0)]
     say(f"point 1/{points}: max Δx {top.cycle_displacement_cm:.4f} cm at ⟨T²⟩ "
         f"{top.torque_cost_N2cm2:.5g} ({top.status}, verified={top.verified})")
@@ -248,7 +253,30 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
         say(f"{dropped} duplicated point(s) dropped (the same design and figures)")
     return ParetoFront(problem.name, tuple(options.free), tuple(_mark_non_dominated(out)),
                        time.perf_counter() - t_all, int(sum(p.iterations for p in out)),
-                       problem=problem, options=options, provenance=provenance())
+                       problem=problem, options=options, provenance=provenance(),
+                       references=tuple(refs))
+
+
+def reference_points(problem: Problem, steps_per_cycle: int | None = None) -> list:
+    """The points a front is read against, each on its limit cycle at the front's N: the
+    problem as given (its design and its stroke) and, when its stroke is not the paper's
+    triangle, the paper's triangle with the same design."""
+    from .simulate import limit_cycle
+    st = problem.stroke
+    cases = [("the problem as given (" + (
+        f"triangle stroke, power fraction {st.power_fraction:g}" if st.shape == "triangle"
+        else f"spline stroke, {len(st.knots_deg)} knots") + ")", problem)]
+    if not (st.shape == "triangle" and st.power_fraction == 0.5):
+        cases.append(("the paper's triangle stroke, same design",
+                      problem.replace(**{"stroke.shape": "triangle", "stroke.knots_deg": None,
+                                         "stroke.power_fraction": 0.5})))
+    out = []
+    for label, pr in cases:
+        lc = limit_cycle(pr, steps_per_cycle=steps_per_cycle)
+        out.append({"label": label, "cycle_displacement_cm": float(lc.cycle_displacement_cm),
+                    "torque_cost_N2cm2": float(lc.torque_cost_N2cm2),
+                    "converged": bool(lc.converged), "message": lc.message})
+    return out
 
 
 def _mark_non_dominated(points: list) -> list:

@@ -423,4 +423,5 @@ def _load_front(d: Path, s: dict):
                                                        "torque_cost_N2cm2") else v)
                                   for k, v in p.items()}) for p in s["points"])
     return ParetoFront(s["problem"], tuple(s["free"]), points, s["wall_time_s"], s["iterations"],
-                       problem=problem, options=options, provenance=s.get("provenance", {}))
+                       problem=problem, options=options, provenance=s.get("provenance", {}),
+                       references=tuple(s.get("references", ())))

@@ -44,6 +44,24 @@ def test_the_figures_gradients_match_central_differences(reference):
         assert np.allclose(G[:, j], fd, rtol=1e-5, atol=1e-6)
 
 
+def test_the_figures_hessians_match_central_differences_of_the_gradients(reference):
+    """The exact Hessians IPOPT is given (the per-step reduced Hessians along the balance)
+    against central differences of the exact gradients, every column, both figures."""
+    cyc = ActuatedCycle(reference.replace(**{"mechanism.actuation": "all"}), 60, K=6)
+    c = np.random.default_rng(3).uniform(-0.6, 0.6, (cyc.m, cyc.K))
+    H = cyc.hessian(c)
+    assert H.shape == (2, cyc.m * cyc.K, cyc.m * cyc.K)
+    eps = 1e-6
+    for j in range(cyc.m * cyc.K):
+        up, dn = c.ravel().copy(), c.ravel().copy()
+        up[j] += eps
+        dn[j] -= eps
+        fd = (cyc.figures(up)[1] - cyc.figures(dn)[1]) / (2 * eps)
+        for i in range(2):
+            assert np.allclose(H[i][:, j], fd[i], rtol=1e-5, atol=1e-5 * np.abs(fd[i]).max())
+    assert np.allclose(H, H.transpose(0, 2, 1), rtol=1e-12, atol=1e-9)
+
+
 def test_simulate_and_solve_refuse_a_fully_actuated_problem(reference):
     pr = reference.replace(**{"mechanism.actuation": "all"})
     with pytest.raises(ProblemError, match="mechanism.actuation: all drives every joint"):

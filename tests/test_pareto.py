@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from codesign import limit_cycle, load_problem
 from codesign.nlp import SolveOptions
 from codesign.pareto import non_dominated, pareto_front
 
@@ -69,6 +70,14 @@ def test_pareto_cli_marks_every_point(tmp_path, capsys):
                 "verified"} <= set(p)
     assert rc == (0 if all(p["success"] and p["verified"] for p in s["points"]) else 3)
     assert (tmp_path / "p" / "pareto.png").exists() and (tmp_path / "p" / "pareto.csv").exists()
+    # the problem as given is on the front's figure and in its JSON, on the NLP's grid; the
+    # max-Δx end, which started from it, is not worse than it
+    lc = limit_cycle(load_problem(PROBLEMS / "reference.yaml"), steps_per_cycle=200)
+    g, = s["references"]                   # the triangle is the problem's own stroke
+    assert g["converged"] and "triangle stroke, power fraction 0.5" in g["label"]
+    assert g["cycle_displacement_cm"] == pytest.approx(lc.cycle_displacement_cm, rel=1e-12)
+    top = next(p for p in s["points"] if p["kind"] == "max_displacement")
+    assert top["cycle_displacement_cm"] >= g["cycle_displacement_cm"]
 
 
 @pytest.mark.slow
