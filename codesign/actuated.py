@@ -16,15 +16,20 @@ displacement per cycle Δx = Σ h_k v_k [cm] and the torque cost summed over the
 proximal motor's term, so the two costs measure the same thing: what the motors supply.
 
 The NLP over the knots c — maximise Δx, or maximise Δx with ⟨ΣT²⟩ ≤ budget (an ε-constraint
-point) — is solved by IPOPT with a limited-memory Hessian: for given c each step's speed v_k is
-found by bisection (:meth:`ActuatedCycle.simulate`) and its derivative by the implicit-function
-theorem step by step (:meth:`ActuatedCycle.figures`); |q_i| ≤ fold limit and
-|q̇_i| ≤ ``stroke.max_rate_deg_s`` (every motor has joint 1's rate limit) are linear rows at every
-grid point. No periodicity constraint is needed: the splines are periodic and the balance does
-not depend on the body's position. (A full-space NLP over knots, angles and speeds with the
-exact Hessian did not converge in 500 iterations: measured.) Verification: IPOPT converged, the
-splines within their rows, the budget held, and the figures on the grid with half the step
-within ``halving_tol``.
+point) — is solved by IPOPT in the knots alone: for given c each step's speed v_k is found by
+bisection (:meth:`ActuatedCycle.simulate`), its first derivatives by the implicit-function
+theorem step by step (:meth:`ActuatedCycle.figures`) and its second by each step's reduced
+Hessian along its balance (:meth:`ActuatedCycle.hessian`): IPOPT's exact Hessian. (Measured on
+the reference, ``benchmarks/bench_actuated.py``: the chain of the maximum and four budgets in
+0.48 of the limited-memory approximation's wall time, with more Δx at four of the five points;
+with IPOPT's default bound push the limited-memory solves at 6 317 and 3 809 N²·cm² had
+stopped at 400 iterations.) |q_i| ≤ fold limit
+and |q̇_i| ≤ ``stroke.max_rate_deg_s`` (every motor has joint 1's rate limit) are linear rows at
+every grid point. No periodicity constraint is needed: the splines are periodic and the balance
+does not depend on the body's position. (A full-space NLP over knots, angles and speeds did not
+converge in 500 iterations: measured.) Verification: IPOPT converged, the splines within their
+rows, the budget held, the answer not worse than a feasible start, and the figures on the grid
+with half the step within ``halving_tol``.
 """
 from __future__ import annotations
 
@@ -254,7 +259,11 @@ class ActuatedCycle:
         opts = {"print_time": False, "show_eval_warnings": False,
                 "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-7, "max_iter": 400,
                           "hessian_approximation": "exact" if exact else "limited-memory",
-                          "nlp_scaling_method": "none"}}
+                          "nlp_scaling_method": "none",
+                          # start where asked (a warm start, a motion to improve on): with
+                          # IPOPT's default push of 1e-2 a re-solve from a feasible motion at
+                          # 13.02 cm/cycle ended at 12.89 (measured)
+                          "bound_push": 1e-6, "bound_frac": 1e-6}}
         self._solver = ca.nlpsol("actuated", "ipopt", nlp, opts)
         self._lbg, self._ubg = np.r_[lb, -np.inf], np.r_[ub, 0.0]
 
@@ -360,7 +369,33 @@ def actuated_front(problem, budgets, N: int = 400, K: int | None = None, progres
         points.append(pt)
         if pt.success:
             c_prev = c
-    return points
+    return undominate(cyc, points, say=say)
+
+
+def undominate(cyc: ActuatedCycle, points: list, extra=(), say=None) -> list:
+    """Budget points that a verified motion of lower or equal cost beats (a local optimum, a
+    dent in the front) solved again from that motion's knots — it is feasible there, so the
+    answer is at least as good or says ``worse_than_seen``; the better point is kept. ``extra``:
+    further verified motions to compare with (the fraction's solve). Returns the points."""
+    say = say or (lambda msg: None)
+    out = list(points)
+    seen = [p for p in [*out, *extra] if p.verified]
+    for i, p in enumerate(out):
+        if p.budget_N2cm2 is None:
+            continue
+        better = [q for q in seen if q.torque_cost_N2cm2 <= p.budget_N2cm2 * (1 + 1e-6)
+                  and q.cycle_displacement_cm > p.cycle_displacement_cm + 1e-6]
+        if not better:
+            continue
+        q = max(better, key=lambda q: q.cycle_displacement_cm)
+        pt, _ = cyc.solve(p.budget_N2cm2, np.deg2rad(np.asarray(q.knots_deg, float)))
+        say(f"fully actuated, ⟨ΣT²⟩ ≤ {p.budget_N2cm2:.6g}: beaten by a motion at "
+            f"{q.torque_cost_N2cm2:.6g} ({q.cycle_displacement_cm:.4f} cm); solved from it: "
+            f"{pt.status}, Δx {pt.cycle_displacement_cm:.4f} cm")
+        if pt.verified and pt.cycle_displacement_cm > p.cycle_displacement_cm:
+            out[i] = pt
+            seen.append(pt)
+    return out
 
 
 def displacement_at(problem, budget, N: int = 400, K: int | None = None, starts=()):

@@ -160,15 +160,17 @@ def all_fronts(reference: Problem, options: SolveOptions | None = None, points: 
             f"verified ({sum(p.wall_time_s for p in actuated):.0f} s)")
         say(f"hard-stop family: {len(thetas)} θ_low values by simulation")
         hs = hard_stop_family(reference, thetas, N, executor=ex)
-    frac = _fraction(reference, fronts, actuated, N, say)
+    frac, actuated = _fraction(reference, fronts, actuated, N, say)
     return Families(ref.cycle_displacement_cm, ref.torque_cost_N2cm2, fronts, hs,
                     time.perf_counter() - t0, tuple(actuated), frac)
 
 
-def _fraction(reference, fronts, actuated, N, say) -> Fraction | None:
+def _fraction(reference, fronts, actuated, N, say):
     """The best compliant design against the fully actuated limb at its torque cost (solved
-    from the straight limb and from the splines of the two front points nearest in cost)."""
-    from .actuated import displacement_at
+    from the straight limb and from the splines of the two front points nearest in cost), and
+    the fully actuated points with any that motion beats solved again from it:
+    (Fraction or None, points)."""
+    from .actuated import ActuatedCycle, displacement_at, undominate
     best = None
     for fam, front in fronts.items():
         for p in front.points:
@@ -176,7 +178,7 @@ def _fraction(reference, fronts, actuated, N, say) -> Fraction | None:
                                              best[1].cycle_displacement_cm):
                 best = (fam, p)
     if best is None:
-        return None
+        return None, actuated
     fam, p = best
     near = sorted((a for a in actuated if a.success),      # the nearest two front points
                   key=lambda a: abs(a.torque_cost_N2cm2 - p.torque_cost_N2cm2))[:2]
@@ -191,11 +193,13 @@ def _fraction(reference, fronts, actuated, N, say) -> Fraction | None:
         say(f"  a front point within that cost is better: {act.cycle_displacement_cm:.4f} cm")
     if act is None:
         say("  no fully actuated solve converged at that cost")
-        return None
+        return None, actuated
     frac = Fraction(fam, p.cycle_displacement_cm, p.torque_cost_N2cm2, act.cycle_displacement_cm,
                     act.verified, p.cycle_displacement_cm / act.cycle_displacement_cm)
     say("  " + frac.sentence())
-    return frac
+    # a front point of larger budget that this motion beats is solved again from it
+    cyc = ActuatedCycle(reference.replace(**{"mechanism.actuation": "all"}), N)
+    return frac, undominate(cyc, actuated, extra=[act], say=say)
 
 
 def families_figure(fam: Families, title: str = ""):

@@ -86,3 +86,24 @@ def test_an_optimised_motion_holds_its_budget_and_limits(reference):
     g = A @ c.ravel()
     assert np.all(g >= lb - 1e-6) and np.all(g <= ub + 1e-6)
     assert pt.cycle_displacement_cm < free.cycle_displacement_cm
+
+
+def test_a_front_point_that_a_cheaper_motion_beats_is_solved_again_from_it(reference):
+    """undominate: a budget point below a verified motion of lower cost (a dent in the front)
+    is solved from that motion's knots, and the answer is at least as good as that motion."""
+    import dataclasses
+
+    from codesign.actuated import undominate
+    cyc = ActuatedCycle(reference.replace(**{"mechanism.actuation": "all"}), 200, K=6)
+    free, _ = cyc.solve(None, resolves=0)
+    low, _ = cyc.solve(0.5 * free.torque_cost_N2cm2, resolves=0)
+    assert low.verified, low.message
+    dent = dataclasses.replace(low, budget_N2cm2=0.7 * free.torque_cost_N2cm2,
+                               cycle_displacement_cm=low.cycle_displacement_cm - 1.0)
+    out = undominate(cyc, [free, dent, low])
+    assert out[0] is free and out[2] is low                    # nothing beats these
+    fixed = out[1]
+    assert fixed is not dent and fixed.verified, fixed.message
+    assert fixed.budget_N2cm2 == dent.budget_N2cm2
+    assert fixed.torque_cost_N2cm2 <= dent.budget_N2cm2 * (1 + 1e-6)
+    assert fixed.cycle_displacement_cm >= low.cycle_displacement_cm - 1e-9
