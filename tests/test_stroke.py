@@ -192,3 +192,28 @@ def test_a_binding_torque_limit_is_never_a_silent_success(reference):
     sol = cd.solve(pr.replace(**{"stroke.max_torque_Ncm": limit}), opts)
     held = np.max(np.abs(sol.trajectory.torque[1:])) <= limit * (1 + 1e-6)
     assert held or not (sol.success and sol.verified), sol.message
+
+
+def test_a_stroke_solve_warm_starts_a_constrained_one(reference):
+    """The stroke free, warm-started from an earlier solve into both constrained forms: each
+    converges, is verified, holds its bound, and keeps the stroke inside its range and rate
+    limit at every grid point (the front with the stroke free is such a chain)."""
+    pr, opts, free, _ = _torque_case(reference)
+    N = opts.steps_per_cycle
+    for objective, key, value in (
+            ("max_displacement_within_budget", "torque_budget_N2cm2",
+             0.8 * free.torque_cost_N2cm2),
+            ("min_torque_cost_for_displacement", "min_displacement_cm",
+             0.8 * free.cycle_displacement_cm)):
+        sol = cd.solve(pr, opts.replace(objective=objective, **{key: value}),
+                       warm_start=free.warm_start)
+        assert sol.success and sol.verified, (objective, sol.message)
+        if key == "torque_budget_N2cm2":
+            assert sol.torque_cost_N2cm2 <= value * (1 + 1e-6)
+        else:
+            assert sol.cycle_displacement_cm >= value * (1 - 1e-6)
+        phi = np.rad2deg(sol.trajectory.phi1)
+        rate = np.abs(np.diff(phi)) / (pr.stroke.period_s / N)
+        lo, hi = pr.stroke.range_deg
+        assert phi.min() >= lo - 1e-4 and phi.max() <= hi + 1e-4
+        assert rate.max() <= pr.stroke.rate_limit_deg_s * (1 + 1e-6)
