@@ -88,6 +88,7 @@ def test_an_optimised_motion_holds_its_budget_and_limits(reference):
     assert pt.cycle_displacement_cm < free.cycle_displacement_cm
 
 
+@pytest.mark.slow
 def test_a_front_point_that_a_cheaper_motion_beats_is_solved_again_from_it(reference):
     """undominate: a budget point below a verified motion of lower cost (a dent in the front)
     is solved from that motion's knots, and the answer is at least as good as that motion."""
