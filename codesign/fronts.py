@@ -289,7 +289,7 @@ def pareto_figure(front: ParetoFront, title: str = ""):
     if bad.any():
         ax.plot(t2[bad], dx[bad], "x", color="red", ms=8, mew=2, label="failed or not verified")
     for r, marker in zip(front.references, ("*", "D")):
-        if np.isfinite(r["cycle_displacement_cm"]):
+        if r["cycle_displacement_cm"] is not None and np.isfinite(r["cycle_displacement_cm"]):
             ax.plot([r["torque_cost_N2cm2"]], [r["cycle_displacement_cm"]], marker,
                     ms=13 if marker == "*" else 8, mfc="none", mec="k", mew=1.3,
                     label=r["label"] + ("" if r["converged"] else ", limit cycle NOT converged"))
