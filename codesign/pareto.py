@@ -13,7 +13,9 @@ multipliers); a point whose warm solve fails is retried cold from the problem's 
 point whose budget is slack (⟨T²⟩ below it: a local optimum, a hole in the front) is solved again
 from its neighbours' designs on both sides and from the ends' multistart optima; the better
 answer stays, and each point says which start won. Exact repeats are dropped.
-Every point is verified by re-simulation (see :mod:`codesign.nlp.verify`). Failed or unverified
+The front is read against its reference points (:func:`reference_points`: the problem as
+given and, when its stroke is not the paper's triangle, the triangle with the same design, each
+on its limit cycle). Every point is verified by re-simulation (see :mod:`codesign.nlp.verify`). Failed or unverified
 points stay in the table, flagged; the non-dominated filter runs over the verified points only.
 The objective of each point is set on the :class:`~codesign.nlp.SolveOptions`, never on the
 problem.
@@ -27,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .nlp import SolveOptions, solve
-from .problem import Problem
+from .problem import Problem, ProblemError
 from .results import provenance
 
 
@@ -267,9 +269,12 @@ def reference_points(problem: Problem, steps_per_cycle: int | None = None) -> li
         f"triangle stroke, power fraction {st.power_fraction:g}" if st.shape == "triangle"
         else f"spline stroke, {len(st.knots_deg)} knots") + ")", problem)]
     if not (st.shape == "triangle" and st.power_fraction == 0.5):
-        cases.append(("the paper's triangle stroke, same design",
-                      problem.replace(**{"stroke.shape": "triangle", "stroke.knots_deg": None,
-                                         "stroke.power_fraction": 0.5})))
+        try:
+            cases.append(("the paper's triangle stroke, same design",
+                          problem.replace(**{"stroke.shape": "triangle", "stroke.knots_deg": None,
+                                             "stroke.power_fraction": 0.5})))
+        except ProblemError:              # the triangle breaks this problem's range or rate
+            pass
     out = []
     for label, pr in cases:
         lc = limit_cycle(pr, steps_per_cycle=steps_per_cycle)
