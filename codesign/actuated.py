@@ -44,6 +44,8 @@ from .model.assembly import build_actuated
 from .model.stroke import cycle_steps, spline_basis, stroke_rate
 from .nlp.callbacks import Figures
 
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")   # IPOPT statuses taken as converged
+
 
 @dataclasses.dataclass(frozen=True)
 class ActuatedPoint:
@@ -81,6 +83,7 @@ class ActuatedCycle:
         self.phi = stroke_grid(problem, self.N, 1)[1]
         self.h = cycle_steps(problem.stroke, self.N)
         self.B = spline_basis(K, np.arange(self.N + 1) / self.N)   # (N+1, K), uniform phases
+        self.D = (self.B[1:] - self.B[:-1]) / self.h[:, None]      # (N, K): q̇_k = D_k c
         st = problem.stroke
         omega = stroke_rate(st)
         self.rate_bound = np.deg2rad(st.rate_limit_deg_s)  # every motor: joint 1's limit
@@ -159,8 +162,7 @@ class ActuatedCycle:
         Tv = Tv.reshape(n1, N).T                                          # (N, m+1)
         Tq = Tq.reshape(n1, N, m).transpose(1, 0, 2)                      # (N, m+1, m)
         Tqd = Tqd.reshape(n1, N, m).transpose(1, 0, 2)
-        B = self.B[1:]
-        D = (self.B[1:] - self.B[:-1]) / self.h[:, None]                  # (N, K)
+        B, D = self.B[1:], self.D
         dv = -(Rq[:, :, None] * B[:, None, :] + Rqd[:, :, None] * D[:, None, :]) / \
             Rv[:, None, None]                                             # (N, m, K)
         g_dx = np.einsum("k,kij->ij", self.h, dv)
@@ -202,9 +204,7 @@ class ActuatedCycle:
             return np.full((2, n, n), np.nan)
         H = [np.asarray(a).reshape(2 * m, N, 2 * m).transpose(1, 0, 2)      # (N, 2m, 2m)
              for a in self._hess_fn()(*self._step_args(self.angles(c), v))]
-        B = self.B[1:]
-        D = (self.B[1:] - self.B[:-1]) / self.h[:, None]
-        P = (B, D)                            # ∂q_k/∂c_i = B_k, ∂q̇_k/∂c_i = D_k (N, K)
+        P = (self.B[1:], self.D)              # ∂q_k/∂c_i = B_k, ∂q̇_k/∂c_i = D_k (N, K)
         K = self.K
         out = []
         for Hk, w in zip(H, (self.h, self.h / self.h.sum())):
@@ -233,9 +233,8 @@ class ActuatedCycle:
         (``stroke.max_rate_deg_s``, joint 1's) at every grid point k = 1..N, as rows in the
         joint-major knots."""
         N, m, K = self.N, self.m, self.K
-        B, D = self.B[1:], (self.B[1:] - self.B[:-1]) / self.h[:, None]
         blocks = []
-        for M in (B, D):
+        for M in (self.B[1:], self.D):
             A = np.zeros((N * m, m * K))
             for i in range(m):
                 A[i * N:(i + 1) * N, i * K:(i + 1) * K] = M
@@ -302,13 +301,13 @@ class ActuatedCycle:
         start_ok = ok0 and self._feasible(c0, cost0, budget)
         c, status, iters = self._ipopt(budget, c0)
         dx, cost, _, _, ok = self.simulate(c)
-        ok_nlp = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        ok_nlp = status in SUCCESS
         repeats = 0
         while ok_nlp and repeats < resolves:
             c2, status2, it2 = self._ipopt(budget, c)
             iters, repeats = iters + it2, repeats + 1
             dx2, cost2, _, _, ok2 = self.simulate(c2)
-            better = (status2 in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and ok2
+            better = (status2 in SUCCESS and ok2
                       and self._feasible(c2, cost2, budget) and dx2 > dx + 1e-4 * abs(dx))
             if not better:
                 break
@@ -372,6 +371,14 @@ def actuated_front(problem, budgets, N: int = 400, K: int | None = None, progres
     return undominate(cyc, points, say=say)
 
 
+def best_within(points, budget, above: float = -np.inf):
+    """The verified point of largest Δx with ⟨ΣT²⟩ ≤ budget (to 1e-6) and Δx above ``above``
+    [cm], or None: a motion at or below a cost is a candidate at that cost."""
+    ok = [q for q in points if q.verified and q.torque_cost_N2cm2 <= budget * (1 + 1e-6)
+          and q.cycle_displacement_cm > above]
+    return max(ok, key=lambda q: q.cycle_displacement_cm) if ok else None
+
+
 def undominate(cyc: ActuatedCycle, points: list, extra=(), say=None) -> list:
     """Budget points that a verified motion of lower or equal cost beats (a local optimum, a
     dent in the front) solved again from that motion's knots — it is feasible there, so the
@@ -379,15 +386,13 @@ def undominate(cyc: ActuatedCycle, points: list, extra=(), say=None) -> list:
     further verified motions to compare with (the fraction's solve). Returns the points."""
     say = say or (lambda msg: None)
     out = list(points)
-    seen = [p for p in [*out, *extra] if p.verified]
+    seen = [*out, *extra]
     for i, p in enumerate(out):
         if p.budget_N2cm2 is None:
             continue
-        better = [q for q in seen if q.torque_cost_N2cm2 <= p.budget_N2cm2 * (1 + 1e-6)
-                  and q.cycle_displacement_cm > p.cycle_displacement_cm + 1e-6]
-        if not better:
+        q = best_within(seen, p.budget_N2cm2, above=p.cycle_displacement_cm + 1e-6)
+        if q is None:
             continue
-        q = max(better, key=lambda q: q.cycle_displacement_cm)
         pt, _ = cyc.solve(p.budget_N2cm2, np.deg2rad(np.asarray(q.knots_deg, float)))
         say(f"fully actuated, ⟨ΣT²⟩ ≤ {p.budget_N2cm2:.6g}: beaten by a motion at "
             f"{q.torque_cost_N2cm2:.6g} ({q.cycle_displacement_cm:.4f} cm); solved from it: "
@@ -398,10 +403,9 @@ def undominate(cyc: ActuatedCycle, points: list, extra=(), say=None) -> list:
     return out
 
 
-def displacement_at(problem, budget, N: int = 400, K: int | None = None, starts=()):
+def displacement_at(cyc: ActuatedCycle, budget, starts=()):
     """The fully actuated limb's largest Δx per cycle at ⟨ΣT²⟩ ≤ budget: the best of solves
-    from the straight limb and from each knot set in ``starts`` ((m, K) [deg])."""
-    cyc = ActuatedCycle(problem.replace(**{"mechanism.actuation": "all"}), N, K)
+    on ``cyc`` from the straight limb and from each knot set in ``starts`` ((m, K) [deg])."""
     best = None
     for c0 in [None, *[np.deg2rad(np.asarray(s, float)) for s in starts]]:   # local solves
         pt, _ = cyc.solve(budget, c0)

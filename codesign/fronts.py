@@ -170,7 +170,7 @@ def _fraction(reference, fronts, actuated, N, say):
     from the straight limb and from the splines of the two front points nearest in cost), and
     the fully actuated points with any that motion beats solved again from it:
     (Fraction or None, points)."""
-    from .actuated import ActuatedCycle, displacement_at, undominate
+    from .actuated import ActuatedCycle, best_within, displacement_at, undominate
     best = None
     for fam, front in fronts.items():
         for p in front.points:
@@ -183,13 +183,15 @@ def _fraction(reference, fronts, actuated, N, say):
     near = sorted((a for a in actuated if a.success),      # the nearest two front points
                   key=lambda a: abs(a.torque_cost_N2cm2 - p.torque_cost_N2cm2))[:2]
     say(f"fully actuated at the best compliant design's ⟨T²⟩ {p.torque_cost_N2cm2:.5g} N²·cm²")
-    act = displacement_at(reference, p.torque_cost_N2cm2, N, starts=[a.knots_deg for a in near])
+    # one cycle for the fraction's solves and the re-solves below (its solver built once)
+    cyc = ActuatedCycle(reference.replace(**{"mechanism.actuation": "all"}), N)
+    act = displacement_at(cyc, p.torque_cost_N2cm2, starts=[a.knots_deg for a in near])
     # a verified front point within that cost is a fully actuated motion there too: the
     # fraction is measured against the best motion seen, not only the last solve's
-    seen = [a for a in actuated if a.verified and a.torque_cost_N2cm2 <= p.torque_cost_N2cm2
-            * (1 + 1e-6) and (act is None or a.cycle_displacement_cm > act.cycle_displacement_cm)]
-    if seen:
-        act = max(seen, key=lambda a: a.cycle_displacement_cm)
+    seen = best_within(actuated, p.torque_cost_N2cm2,
+                       above=-np.inf if act is None else act.cycle_displacement_cm)
+    if seen is not None:
+        act = seen
         say(f"  a front point within that cost is better: {act.cycle_displacement_cm:.4f} cm")
     if act is None:
         say("  no fully actuated solve converged at that cost")
@@ -198,7 +200,6 @@ def _fraction(reference, fronts, actuated, N, say):
                     act.verified, p.cycle_displacement_cm / act.cycle_displacement_cm)
     say("  " + frac.sentence())
     # a front point of larger budget that this motion beats is solved again from it
-    cyc = ActuatedCycle(reference.replace(**{"mechanism.actuation": "all"}), N)
     return frac, undominate(cyc, actuated, extra=[act], say=say)
 
 
