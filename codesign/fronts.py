@@ -244,7 +244,9 @@ def families_figure(fam: Families, title: str = ""):
         ax.plot([x], [f.actuated_cm / rx], "^", mfc="none", mec="C4", mew=1.5, ms=8,
                 label="fully actuated at the best compliant design's ⟨T²⟩")
         ax.annotate(f"best compliant: at most {f.fraction:.0%}\nof fully actuated at equal "
-                    f"torque cost", (x, 0.5 * (f.compliant_cm + f.actuated_cm) / rx),
+                    f"torque cost" + ("" if f.actuated_verified else
+                                      "\n(that fully actuated solve NOT verified)"),
+                    (x, 0.5 * (f.compliant_cm + f.actuated_cm) / rx),
                     xytext=(6, 0), textcoords="offset points", fontsize=8, va="center")
     hs = [p for p in fam.hard_stop if p.success and p.converged]
     if hs:
