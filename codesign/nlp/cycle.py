@@ -192,6 +192,24 @@ class _CycleFunctions:
 
 
 
+class CycleLU:
+    """LU factors of ∂C/∂w with its columns permuted (J[:, perm] = L U, SuperLU's pivoting):
+    ``solve(b)`` solves J x = b, ``solve(b, trans="T")`` Jᵀ x = b, for b of shape (n,) or
+    (n, k), as ``scipy.sparse.linalg.SuperLU.solve`` does for J itself."""
+
+    def __init__(self, lu, perm):
+        self.lu, self.perm = lu, perm
+
+    def solve(self, b, trans: str = "N"):
+        b = np.asarray(b, float)
+        if trans == "N":
+            y = self.lu.solve(b)
+            x = np.empty_like(y)
+            x[self.perm] = y
+            return x
+        return self.lu.solve(np.ascontiguousarray(b[self.perm]), trans=trans)
+
+
 class CycleEquations:
     """Periodic-cycle equations of a problem on N steps per cycle, for a design space.
 
@@ -204,6 +222,7 @@ class CycleEquations:
                space.to_p_units.tobytes(), (space.hi - space.lo).tobytes())
         fns = (cache or DEFAULT).get(key, lambda: _CycleFunctions(problem, space, int(N)))
         self.__dict__.update(vars(fns))
+        self._fns = fns
         # the grid and the stroke on it are this problem's (the cached functions take them as
         # inputs): φ1 = phi0 + stroke_B · d, step lengths h = h0 + steps_B · d
         t, phi = stroke_grid(problem, int(N), 1)
@@ -284,6 +303,23 @@ class CycleEquations:
         C = np.concatenate([[Y[0, 0]], G.T.ravel(), Y[-1, 1:] - Y[0, 1:]])
         return C, T.ravel(), Jw, Jd, (Ty.reshape(N, ny), Tvs.reshape(N, ny), Td.reshape(N, nd))
 
+    def factor(self, J) -> "CycleLU":
+        """LU factors of ∂C/∂w (csc). SuperLU's COLAMD ordering depends on the pattern only,
+        which never changes: it is computed at the first factorisation of this structure and
+        reused (the columns permuted by a precomputed index map, SuperLU told to keep their
+        order). The factors are the same to the last bit (checked) and the ordering's share of
+        a factorisation, about a quarter, is saved. Raises RuntimeError if J is singular."""
+        fns = self._fns
+        if getattr(fns, "_lu_perm", None) is None:
+            perm = np.argsort(spla.splu(J).perm_c)
+            ids = sp.csc_matrix((np.arange(1, J.nnz + 1, dtype=float), J.indices, J.indptr),
+                                shape=J.shape)[:, perm]
+            fns._lu_order = ids.data.astype(np.int64) - 1
+            fns._lu_indices, fns._lu_indptr, fns._lu_perm = ids.indices, ids.indptr, perm
+        Jp = sp.csc_matrix((J.data[fns._lu_order], fns._lu_indices, fns._lu_indptr),
+                           shape=J.shape)
+        return CycleLU(spla.splu(Jp, permc_spec="NATURAL"), fns._lu_perm)
+
     def within_bounds(self, w) -> bool:
         """Whether a cycle satisfies the joint NLP's variable bounds."""
         return bool(np.all(np.abs(self.layout.Vs(w)) <= self.vs_bound) and
@@ -338,11 +374,11 @@ class CycleEquations:
         best = [r]
         for it in range(max_iter):
             if r <= tol:
-                return w, r, it, spla.splu(J)
+                return w, r, it, self.factor(J)
             if len(best) > 4 and r > 0.5 * best[-5]:
                 return w, r, it, None              # stagnating: let the caller fall back
             try:
-                lu = spla.splu(J)
+                lu = self.factor(J)
             except RuntimeError:                 # singular Jacobian
                 return w, r, it, None
             dw = -lu.solve(C)
@@ -360,7 +396,7 @@ class CycleEquations:
             C, T, J, _, _ = self.jacobian(w, d)
             r = np.max(np.abs(C))
             best.append(min(r, best[-1]))
-        return w, r, max_iter, (spla.splu(J) if r <= tol else None)
+        return w, r, max_iter, (self.factor(J) if r <= tol else None)
 
     def reduced_hessian(self, d, w, lu, lam):
         """Exact Hessians (2, nd, nd) of (Δx, ⟨T²⟩)(d) at a converged cycle: Zᵀ ∇²ℓ_i Z with
