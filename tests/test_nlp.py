@@ -202,3 +202,40 @@ def test_an_unreachable_constraint_is_said_in_numbers(reference):
     assert not sol.success and sol.status != "Solve_Succeeded"
     assert "The constraint Δx ≥ 4 cm/cycle was not met: the largest Δx reached by any start " \
            "is 3.9555" in sol.message
+
+
+def test_cycle_lu_solves_the_jacobian_and_its_transpose(reference):
+    """The reused column ordering (CycleEquations.factor) gives the same solves as SuperLU on
+    the Jacobian itself, for one and several right-hand sides, plain and transposed."""
+    import scipy.sparse.linalg as spla
+    pr = reference.replace(**{"design.k_minus": [100, 60, 40, 20]})
+    space = DesignSpace.from_problem(pr, SolveOptions(multistart=0, free=("design.k_minus",)))
+    eq = CycleEquations(pr, space, 200)
+    d = space.start(pr)
+    lc = limit_cycle(pr, steps_per_cycle=200, tol=1e-8)
+    w = eq.guess_from_trajectory(lc.last.trajectory)
+    rng = np.random.default_rng(1)
+    for shift in (0.0, 1e-2):                 # two matrices of one pattern: one ordering
+        J = eq.jacobian(w + shift * rng.standard_normal(w.size), d)[2]
+        lu, ref = eq.factor(J), spla.splu(J)
+        b = rng.standard_normal((J.shape[0], 3))
+        for trans in ("N", "T"):
+            A = J if trans == "N" else J.T
+            for rhs in (b[:, 0], b):
+                x = lu.solve(rhs, trans=trans)
+                assert x.shape == rhs.shape
+                assert np.allclose(A @ x, rhs, atol=1e-9)
+                assert np.allclose(x, ref.solve(rhs, trans=trans), rtol=1e-9, atol=1e-12)
+
+
+def test_convexified_hessian_flips_negative_curvature_only():
+    from codesign.nlp.callbacks import Convexified
+    conv = Convexified("conv_test", 3)
+    Q = np.linalg.qr(np.random.default_rng(0).standard_normal((3, 3)))[0]
+    H_pd = Q @ np.diag([1.0, 2.0, 5.0]) @ Q.T
+    assert np.array_equal(conv(ca.DM(H_pd)).full(), H_pd)          # untouched, to the bit
+    H = Q @ np.diag([-4.0, 2.0, 5.0]) @ Q.T
+    out = conv(ca.DM(H)).full()
+    assert np.allclose(out, Q @ np.diag([4.0, 2.0, 5.0]) @ Q.T)
+    assert np.allclose(np.linalg.eigvalsh(out), [2.0, 4.0, 5.0])
+

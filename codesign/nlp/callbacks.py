@@ -9,6 +9,7 @@ IPOPT needs ``hessian_approximation: limited-memory``. Used by the feasible path
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 
 class Figures(ca.Callback):
@@ -97,3 +98,51 @@ class _Hessian(ca.Callback):
         n = self.fig.n
         H = self.fig.hessian(arg[0].full().ravel())     # (2, n, n)
         return [H.transpose(1, 0, 2).reshape(2 * n, n), ca.DM(2 * n, 2)]
+
+
+class Convexified(ca.Callback):
+    """H ↦ H when H (n × n, symmetric) is positive definite, else V |Λ| Vᵀ (H = V Λ Vᵀ): the
+    eigenvalue modification of Newton's method for nonconvex problems (Greenstadt 1967; Nocedal
+    & Wright, *Numerical Optimization*, 2nd ed., §3.4). IPOPT's own remedy for an indefinite
+    Hessian is δI added until the inertia is right, which damps every direction by the most
+    negative curvature; here each direction keeps the size of its own curvature. At a local
+    minimum whose Hessian is positive definite nothing changes, so Newton's local convergence
+    stays. Never differentiated."""
+
+    def __init__(self, name: str, n: int):
+        ca.Callback.__init__(self)
+        self.n = n
+        self.construct(name, {"enable_fd": False})
+
+    def get_n_in(self):
+        return 1
+
+    def get_n_out(self):
+        return 1
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self.n, self.n)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(self.n, self.n)
+
+    def eval(self, arg):
+        H = arg[0].full()
+        lam, V = np.linalg.eigh(0.5 * (H + H.T))
+        if not np.all(np.isfinite(lam)) or lam.min() > 0:
+            return [arg[0]]
+        return [ca.DM((V * np.abs(lam)) @ V.T)]
+
+
+def convexified_hessian(x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX | None):
+    """IPOPT's ``hess_lag`` for the NLP (x, p, f, g): the Hessian of σ f + λᵀ g in x, exact
+    (through the callbacks' second derivatives), then :class:`Convexified`. Returns the
+    function and the callback (keep both alive with the solver)."""
+    lam_f = ca.MX.sym("lam_f")
+    lam_g = ca.MX.sym("lam_g", 0 if g is None else g.numel())
+    lag = lam_f * f + (ca.dot(lam_g, g) if g is not None and g.numel() else 0)
+    conv = Convexified("convexified_hessian", x.numel())
+    H = conv(ca.hessian(lag, x)[0])
+    fun = ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(H)],
+                      ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    return fun, conv
