@@ -239,3 +239,31 @@ def test_convexified_hessian_flips_negative_curvature_only():
     assert np.allclose(out, Q @ np.diag([4.0, 2.0, 5.0]) @ Q.T)
     assert np.allclose(np.linalg.eigvalsh(out), [2.0, 4.0, 5.0])
 
+
+def test_fallback_simulates_few_cycles_before_newton(reference):
+    """A trial design's fallback tries Newton after PROBE_CYCLES simulated cycles, not only once
+    the simulated cycle repeats (k− 100 → 60: enough), else simulates on until it repeats
+    (100 → 20); either way the cycle it returns is the simulator's limit cycle."""
+    from codesign.nlp.feasible_path import FeasiblePath
+    pr = reference.replace(**{"design.k_minus": 100})
+    space = DesignSpace.from_problem(pr, UNIFORM)
+    eq = CycleEquations(pr, space, 200)
+    lc = limit_cycle(pr, steps_per_cycle=200, tol=1e-8)
+    red = FeasiblePath(eq, eq.guess_from_trajectory(lc.last.trajectory), pr)
+    y0 = eq.layout.Y(red.anchors[0][1])[0]
+    for km in (60.0, 20.0):
+        before = red.fallback_cycles
+        d = space.scaled([km])
+        w, lu = red._by_simulation(d, y0)
+        assert lu is not None
+        other = pr.replace(**{"design.k_minus": km})
+        settle = limit_cycle(other, steps_per_cycle=200, y0=y0, tol=1e-6)   # the old fallback
+        used = red.fallback_cycles - before
+        if km == 60.0:
+            assert used == FeasiblePath.PROBE_CYCLES < settle.cycles
+        else:                                 # the probe's Newton failed: on to the repeat
+            assert FeasiblePath.PROBE_CYCLES < used <= FeasiblePath.PROBE_CYCLES + settle.cycles
+        ref = limit_cycle(other, steps_per_cycle=200, tol=1e-10)
+        dx, _ = eq.figures(w, eq.residual(w, d)[1], d)
+        assert dx == pytest.approx(ref.cycle_displacement_cm, rel=1e-6)
+    assert red.fallbacks == 2

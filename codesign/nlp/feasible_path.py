@@ -31,6 +31,8 @@ from .cycle import CycleEquations
 class FeasiblePath:
     """Memoised exact cycle solves and adjoint gradients for the feasible-path phase."""
 
+    PROBE_CYCLES = 2       # simulated cycles before a fallback's first Newton attempt
+
     def __init__(self, eq: CycleEquations, w0: np.ndarray, problem, max_fallback_cycles=200,
                  fallback_budget_cycles=3000):
         self.eq, self.problem = eq, problem
@@ -64,23 +66,34 @@ class FeasiblePath:
         return w, lu
 
     def _by_simulation(self, d, y0):
-        """The simulator's limit cycle from state y0 (at most ``max_fallback_cycles``, and at most
+        """The simulator's cycles from state y0, then Newton on the periodic cycle from the last
+        one: the physically reached orbit, where a design has more than one. Newton is tried
+        after ``PROBE_CYCLES`` cycles (usually inside its basin by then: 36 fallbacks of the
+        8-variable start simulated 182 cycles instead of 295, measured), else once the
+        simulated cycle repeats (at most ``max_fallback_cycles``, and at most
         ``fallback_budget_cycles`` over all fallbacks of this start: a trial beyond that budget
-        fails, so a start's cost is bounded), then Newton on the periodic cycle from it: the
-        physically reached orbit, where a design has more than one."""
+        fails, so a start's cost is bounded)."""
         eq = self.eq
-        left = self.fallback_budget_cycles - self.fallback_cycles
-        if left <= 0:                     # the cost of a start is bounded: the trial fails
-            return None, None
+        if self.fallback_budget_cycles - self.fallback_cycles <= 0:
+            return None, None             # the cost of a start is bounded: the trial fails
         self.fallbacks += 1
-        lc = limit_cycle(eq.space.with_stroke(self.problem, d), steps_per_cycle=eq.N, y0=y0,
-                         p=eq.space.p_of(d),
-                         max_cycles=min(self.max_fallback_cycles, left), tol=1e-6)
-        self.fallback_cycles += lc.cycles
-        if not lc.last.success:
-            return None, None
-        w, _, _, lu = eq.solve_cycle(d, eq.guess_from_trajectory(lc.last.trajectory))
-        return w, lu
+        problem, p = eq.space.with_stroke(self.problem, d), eq.space.p_of(d)
+        done = 0
+        for cap in (self.PROBE_CYCLES, self.max_fallback_cycles):
+            left = min(cap - done, self.fallback_budget_cycles - self.fallback_cycles)
+            if left <= 0:
+                break
+            lc = limit_cycle(problem, steps_per_cycle=eq.N, y0=y0, p=p, max_cycles=left,
+                             tol=1e-6, chunk=min(left, 5))
+            self.fallback_cycles += lc.cycles
+            done += lc.cycles
+            if not lc.last.success:
+                return None, None
+            w, _, _, lu = eq.solve_cycle(d, eq.guess_from_trajectory(lc.last.trajectory))
+            if lu is not None or lc.converged:
+                return w, lu
+            y0 = lc.last.trajectory.y[-1]
+        return None, None
 
     def eval(self, d):
         interrupt.check()
