@@ -275,10 +275,12 @@ class ActuatedCycle:
     def _ipopt(self, budget, c0):
         ubg = self._ubg.copy()
         ubg[-1] = np.inf if budget is None else 0.0
+        self._cb.error = None
         sol = self._solver(x0=np.asarray(c0, float).ravel(),
                            p=[1.0 / max(self.vscale * 0.01, 0.1),
                               0.0 if budget is None else float(budget)],
                            lbg=self._lbg, ubg=ubg)
+        self._cb.raise_error()                # a programming error is not a hard trial point
         st = self._solver.stats()
         return sol["x"].full().ravel().reshape(self.m, self.K), st["return_status"], \
             int(st["iter_count"])

@@ -267,3 +267,23 @@ def test_fallback_simulates_few_cycles_before_newton(reference):
         dx, _ = eq.figures(w, eq.residual(w, d)[1], d)
         assert dx == pytest.approx(ref.cycle_displacement_cm, rel=1e-6)
     assert red.fallbacks == 2
+
+
+def test_an_exception_in_an_evaluation_is_raised_not_taken_for_a_hard_trial(reference,
+                                                                               monkeypatch):
+    """CasADi turns an exception in a callback into a failed evaluation, after which IPOPT
+    shortens its step and may well report success: the solve must raise it instead."""
+    calls = []
+    real = CycleEquations.reduced_hessian
+
+    def buggy(self, *args):
+        calls.append(1)
+        if len(calls) == 2:
+            raise ZeroDivisionError("a bug in the Hessian")
+        return real(self, *args)
+    monkeypatch.setattr(CycleEquations, "reduced_hessian", buggy)
+    with pytest.raises(RuntimeError, match="ZeroDivisionError: a bug in the Hessian"):
+        solve(reference, UNIFORM)
+    monkeypatch.setattr(CycleEquations, "reduced_hessian", real)
+    sol = solve(reference, UNIFORM)           # the next solve starts clean
+    assert sol.success and sol.verified

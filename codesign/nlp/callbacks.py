@@ -13,12 +13,34 @@ import numpy as np
 
 
 class Figures(ca.Callback):
-    """F(x) (2,) with its Jacobian (module docstring)."""
+    """F(x) (2,) with its Jacobian (module docstring).
+
+    CasADi catches an exception raised in a callback and IPOPT takes it for a failed evaluation
+    and shortens its step, so a programming error would pass for a hard trial point. The first
+    exception of a solve is kept; :meth:`raise_error` (called by the owner after each solve)
+    raises it."""
 
     def __init__(self, name: str, n: int, evaluate, hessian=None):
         ca.Callback.__init__(self)
         self.n, self.evaluate, self.hessian = n, evaluate, hessian
+        self.error: BaseException | None = None
         self.construct(name, {"enable_fd": False})
+
+    def guard(self, fn, *args):
+        """fn(*args), keeping the first exception it raises (then re-raising it for CasADi)."""
+        try:
+            return fn(*args)
+        except Exception as e:
+            if self.error is None:
+                self.error = e
+            raise
+
+    def raise_error(self) -> None:
+        """Raise (and clear) the first exception an evaluation raised since the last call."""
+        e, self.error = self.error, None
+        if e is not None:
+            raise RuntimeError(f"{self.name()}: an evaluation raised {type(e).__name__}: {e}") \
+                from e
 
     def get_n_in(self):
         return 1
@@ -33,7 +55,7 @@ class Figures(ca.Callback):
         return ca.Sparsity.dense(2, 1)
 
     def eval(self, arg):
-        return [self.evaluate(arg[0].full().ravel())[0]]
+        return [self.guard(self.evaluate, arg[0].full().ravel())[0]]
 
     def has_jacobian(self):
         return True
@@ -62,7 +84,7 @@ class _Jacobian(ca.Callback):
         return ca.Sparsity.dense(2, self.fig.n)
 
     def eval(self, arg):
-        return [self.fig.evaluate(arg[0].full().ravel())[1]]
+        return [self.fig.guard(self.fig.evaluate, arg[0].full().ravel())[1]]
 
     def has_jacobian(self):
         return self.fig.hessian is not None
@@ -96,7 +118,7 @@ class _Hessian(ca.Callback):
 
     def eval(self, arg):
         n = self.fig.n
-        H = self.fig.hessian(arg[0].full().ravel())     # (2, n, n)
+        H = self.fig.guard(self.fig.hessian, arg[0].full().ravel())     # (2, n, n)
         return [H.transpose(1, 0, 2).reshape(2 * n, n), ca.DM(2 * n, 2)]
 
 

@@ -374,7 +374,7 @@ class CycleEquations:
         best = [r]
         for it in range(max_iter):
             if r <= tol:
-                return w, r, it, self.factor(J)
+                return w, r, it, self._factor_or_none(J)
             if len(best) > 4 and r > 0.5 * best[-5]:
                 return w, r, it, None              # stagnating: let the caller fall back
             try:
@@ -396,7 +396,15 @@ class CycleEquations:
             C, T, J, _, _ = self.jacobian(w, d)
             r = np.max(np.abs(C))
             best.append(min(r, best[-1]))
-        return w, r, max_iter, (self.factor(J) if r <= tol else None)
+        return w, r, max_iter, (self._factor_or_none(J) if r <= tol else None)
+
+    def _factor_or_none(self, J):
+        """The factors of a converged cycle's Jacobian, None if it is singular (the cycle is
+        then not isolated: no adjoint, no candidate)."""
+        try:
+            return self.factor(J)
+        except RuntimeError:
+            return None
 
     def reduced_hessian(self, d, w, lu, lam):
         """Exact Hessians (2, nd, nd) of (Δx, ⟨T²⟩)(d) at a converged cycle: Zᵀ ∇²ℓ_i Z with

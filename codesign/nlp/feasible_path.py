@@ -196,8 +196,9 @@ def run(eq: CycleEquations, red: FeasiblePath, objective, d0, scales, bound, ipo
         np.ascontiguousarray(a).tobytes() for a in lin)).hexdigest()
     key = ("feasible_path", objective.name, nd, repr(sorted(ipopt_opts.items())),
            warm is not None, lin_key)
-    S, slot, _ = (cache or DEFAULT).get(key, lambda: _build(objective, nd, ipopt_opts,
-                                                            warm is not None, lin))
+    S, slot, (cb, _) = (cache or DEFAULT).get(key, lambda: _build(objective, nd, ipopt_opts,
+                                                                  warm is not None, lin))
+    cb.error = None
     slot.red = red
     kw = dict(x0=d0, lbx=0.0, ubx=1.0, p=np.r_[scales, bound if bound is not None else 0.0])
     if warm is not None:
@@ -212,10 +213,12 @@ def run(eq: CycleEquations, red: FeasiblePath, objective, d0, scales, bound, ipo
         sol = S(**kw)
     except RuntimeError:                      # CasADi wraps a Ctrl-C in a callback like this
         interrupt.check()
+        cb.raise_error()
         raise
     finally:
         slot.red = None
     interrupt.check()                         # ... or swallows it and IPOPT returns
+    cb.raise_error()                          # a programming error is not a hard trial point
     d = np.clip(sol["x"].full().ravel(), 0.0, 1.0)
     lam_all = sol["lam_g"].full().ravel() if (n_lin or objective.constrained) else np.zeros(0)
     # the objective's constraint (0 or 1), and the stroke rows' (for the joint NLP)
