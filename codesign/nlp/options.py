@@ -20,11 +20,12 @@ from .design import FREE_FIELDS
 
 
 DEFAULT_MULTISTART = 24
-"""Measured (benchmarks/bench_multistart.py, 8 free stiffnesses, N = 400): 1 of 20 seeded
-single starts reached the best known optimum (6.028 cm/cycle), 11 stopped at 5.107. With p = 0.05
-a multistart of 1 + 24 starts misses the best with probability 0.95^25 = 0.28 (one start: 0.95;
-the 5 % level would take 59). 25 local solves take about 45 s on 2 cores; a quarter of the
-paper's evolutionary budget (174 s for DE here)."""
+"""Measured (benchmarks/bench_multistart.py, 8 free stiffnesses, N = 400, seed 0): 2 of 20 seeded
+single starts reached the best known optimum (6.028 cm/cycle), 10 stopped at 5.107. With p = 0.10
+a multistart of 1 + 24 starts misses the best with probability 0.9^25 = 0.07 (one start: 0.90;
+the 5 % level would take 29). The 20 single starts took 60.7 s on 2 workers (6.0 s per solve,
+two at a time); the version before the convexified Hessian, run just before: 2 of 20 too, in
+135.8 s. (The first version of this measurement: 1 of 20, p = 0.05.)"""
 
 
 @dataclass(frozen=True)
