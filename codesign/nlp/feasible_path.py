@@ -170,8 +170,8 @@ def _build(objective, nd: int, ipopt_opts: dict, warm: bool, lin=None):
     # 8-variable start took 59 iterations, with the eigenvalue modification 31, to the same
     # optimum. With constraints (a budget, the stroke's rows) the flip would change the Newton
     # step along the constraints' tangent space, where the exact reduced Hessian is what
-    # converges: the 20-variable co-design with the stroke's rows took 370 iterations instead
-    # of 208 (measured), so there IPOPT's own inertia correction stays.
+    # converges: the 20-variable co-design with the stroke's rows took 370 iterations (138 s)
+    # instead of 188 (46 s), measured, so there IPOPT's own inertia correction stays.
     conv = None
     if "g" not in nlp:
         opts["hess_lag"], conv = convexified_hessian(D, P, nlp["f"], None)
