@@ -15,8 +15,9 @@ from its neighbours' designs on both sides and from the ends' multistart optima;
 answer stays, and each point says which start won. Exact repeats are dropped.
 The front is read against its reference points (:func:`reference_points`: the problem as
 given and, when its stroke is not the paper's triangle, the triangle with the same design, each
-on its limit cycle). Every point is verified by re-simulation (see :mod:`codesign.nlp.verify`). Failed or unverified
-points stay in the table, flagged; the non-dominated filter runs over the verified points only.
+on its limit cycle). Every point is verified by re-simulation (see :mod:`codesign.nlp.verify`).
+Failed or unverified points stay in the table, flagged; the non-dominated filter runs over the
+verified points only.
 The objective of each point is set on the :class:`~codesign.nlp.SolveOptions`, never on the
 problem.
 """

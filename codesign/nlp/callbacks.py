@@ -156,15 +156,14 @@ class Convexified(ca.Callback):
         return [ca.DM((V * np.abs(lam)) @ V.T)]
 
 
-def convexified_hessian(x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX | None):
-    """IPOPT's ``hess_lag`` for the NLP (x, p, f, g): the Hessian of σ f + λᵀ g in x, exact
-    (through the callbacks' second derivatives), then :class:`Convexified`. Returns the
-    function and the callback (keep both alive with the solver)."""
+def convexified_hessian(x: ca.MX, p: ca.MX, f: ca.MX):
+    """IPOPT's ``hess_lag`` for the NLP (x, p, f) without general constraints: the Hessian of
+    σ f in x, exact (through the callbacks' second derivatives), then :class:`Convexified`.
+    Returns the function and the callback (keep both alive with the solver)."""
     lam_f = ca.MX.sym("lam_f")
-    lam_g = ca.MX.sym("lam_g", 0 if g is None else g.numel())
-    lag = lam_f * f + (ca.dot(lam_g, g) if g is not None and g.numel() else 0)
+    lam_g = ca.MX.sym("lam_g", 0)                 # IPOPT's signature: no constraints here
     conv = Convexified("convexified_hessian", x.numel())
-    H = conv(ca.hessian(lag, x)[0])
+    H = conv(ca.hessian(lam_f * f, x)[0])
     fun = ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(H)],
                       ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
     return fun, conv

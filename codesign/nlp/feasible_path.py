@@ -12,8 +12,9 @@ Without general constraints (no budget, no stroke rows) IPOPT is given the exact
 its negative curvature flipped (:class:`codesign.nlp.callbacks.Convexified`, the eigenvalue
 modification of Newton's method): the figures are not concave in the design, and IPOPT's own
 remedy, δI added until the KKT matrix has the right inertia, reached δ = 5e4 and damped every
-direction by the worst one. With constraints IPOPT's inertia correction stays (the flip would
-change the step along the constraints' tangent space; see ``_build``).
+direction by the worst one. With constraints IPOPT's inertia correction stays: the flip would
+change the Newton step along the constraints' tangent space too, where the exact reduced
+Hessian is what converges (measured in ``_build``).
 
 Measured on the reference problem (N = 400): limited-memory BFGS took 185 iterations for 4 free
 k−, the exact Hessian 22. 8 free stiffnesses from k+ = 700, k− = 100: 59 iterations with IPOPT's
@@ -165,16 +166,11 @@ def _build(objective, nd: int, ipopt_opts: dict, warm: bool, lin=None):
     if warm:
         opts["ipopt"].update({"warm_start_init_point": "yes", "mu_init": 1e-6,
                               "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9})
-    # without general constraints, the exact Hessian with its negative curvature flipped
-    # (callbacks.Convexified): IPOPT's δI for an indefinite Hessian reached δ = 5e4 here and the
-    # 8-variable start took 59 iterations, with the eigenvalue modification 31, to the same
-    # optimum. With constraints (a budget, the stroke's rows) the flip would change the Newton
-    # step along the constraints' tangent space, where the exact reduced Hessian is what
-    # converges: the 20-variable co-design with the stroke's rows took 370 iterations (138 s)
-    # instead of 188 (46 s), measured, so there IPOPT's own inertia correction stays.
+    # the convexified Hessian only without general constraints (module docstring): with the
+    # stroke's rows the 20-variable co-design took 370 iterations (138 s) instead of 188 (46 s)
     conv = None
     if "g" not in nlp:
-        opts["hess_lag"], conv = convexified_hessian(D, P, nlp["f"], None)
+        opts["hess_lag"], conv = convexified_hessian(D, P, nlp["f"])
     S = ca.nlpsol("reduced", "ipopt", nlp, opts)
     return S, slot, (cb, conv)
 
