@@ -411,7 +411,7 @@ def _load_solution(d: Path, s: dict):
         _nan(s["cycle_displacement_cm"]), _nan(s["torque_cost_N2cm2"]), s["objective"],
         Verification.from_summary(s["verification"]), s["iterations"], s["wall_time_s"],
         s["steps_per_cycle"], s["history"], tuple(s["starts"]), tuple(s.get("optima", ())),
-        trajectory=read_trajectory_csv(d / "cycle.csv") if has_cycle else None,
+        screening=tuple(s.get("screening", ())), trajectory=read_trajectory_csv(d / "cycle.csv") if has_cycle else None,
         warm_start=WarmStart.load(d) if has_cycle else None, problem=problem, options=options,
         provenance=s.get("provenance", {}))
 

@@ -87,7 +87,40 @@ def test_global_search_is_the_default(reference):
     assert opts.multistart == DEFAULT_MULTISTART > 0
     sol = cd.solve(reference, opts)
     assert sol.success and len(sol.starts) == 1 + DEFAULT_MULTISTART
+    assert sol.screening == ()          # the default screening grid (200) is not coarser here
     assert sum(o["starts"] for o in sol.optima) == len(sol.starts)
     best = max(s["cycle_displacement_cm"] for s in sol.starts)
     assert sol.cycle_displacement_cm >= best - 1e-9
     assert sum(s["won"] for s in sol.starts) == 1
+
+
+def test_a_screened_multistart_refines_its_best_distinct_optima(tmp_path):
+    """With a screening grid coarser than the solve's, the further starts are searched there and
+    the screen_keep best distinct optima they reach are solved from on the solve's own grid;
+    the answer is at least every start on that grid, and the record round-trips."""
+    four = cd.load_problem(PROBLEMS / "reference.yaml", ["design.k_minus=[100,100,100,100]"])
+    opts = cd.SolveOptions(free=("design.k_minus",), steps_per_cycle=200, multistart=5,
+                           screen_steps_per_cycle=100, screen_keep=2)
+    sol = cd.solve(four, opts, executor=cd.SerialExecutor())     # 4 k−: several optima
+    assert sol.success, sol.message
+    scr = sol.screening
+    assert len(scr) == 5 and all(s["steps_per_cycle"] == 100 for s in scr)
+    refined = [s for s in scr if s["refined"]]
+    assert len(refined) == 2 and len({s["cycle_displacement_cm"] for s in scr}) > 2
+    # the starts on 200 steps: the problem's own design, then one per refined screen optimum,
+    # started at that optimum's design
+    assert [s["from"] for s in sol.starts][0] == "start" and len(sol.starts) == 1 + len(refined)
+    for s, r in zip(sol.starts[1:], refined):
+        assert s["from"].startswith(r["from"] + " (from its 100-step optimum)")
+        assert s["start"] == pytest.approx(r["design"], rel=1e-12)
+    # a screen optimum left out is no better than the worst refined one, or the same design
+    worst = min(r["cycle_displacement_cm"] for r in refined)
+    for s in scr:
+        if not s["refined"]:
+            same = any(max(abs(s["design"][k] - r["design"][k]) for k in s["design"]) < 0.7
+                       for r in refined)                       # 1e-3 of the [0, 700] range
+            assert same or s["cycle_displacement_cm"] <= worst + 1e-9
+    assert sol.cycle_displacement_cm >= max(s["cycle_displacement_cm"] for s in sol.starts) - 1e-9
+    assert sol.iterations["screening"] == sum(s["iterations"] for s in scr)
+    sol.save(tmp_path / "sol", plot=False)
+    assert cd.load_result(tmp_path / "sol").screening == tuple(scr)

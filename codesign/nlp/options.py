@@ -27,6 +27,11 @@ the 5 % level would take 29). The 20 single starts took 60.7 s on 2 workers (6.0
 two at a time); the version before the convexified Hessian, run just before: 2 of 20 too, in
 135.8 s. (The first version of this measurement: 1 of 20, p = 0.05.)"""
 
+DEFAULT_SCREEN_STEPS = 200
+"""Steps per cycle of the multistart's screening searches: the further starts' local searches
+run on this coarser grid, and the ``screen_keep`` best distinct optima they reach are refined on
+the solve's own grid (:func:`codesign.solve`). MEASUREMENT TO COME."""
+
 
 @dataclass(frozen=True)
 class SolveOptions:
@@ -46,6 +51,10 @@ class SolveOptions:
     multistart : extra seeded starting designs (Latin hypercube; default
         :data:`DEFAULT_MULTISTART`, chosen from a measurement: docs/CODESIGN.md); seed : their
         seed. They run on local processes (all cores) unless an executor is given.
+    screen_steps_per_cycle : the grid on which the multistart's starts are searched first
+        (default :data:`DEFAULT_SCREEN_STEPS`); the ``screen_keep`` best distinct optima found
+        there are then solved from on ``steps_per_cycle``. None, or a grid not coarser than
+        ``steps_per_cycle``, searches every start on ``steps_per_cycle`` itself.
     verify_rel_tol : re-simulation agreement required for ``verified`` (relative; Δx relative to
         max(|Δx|, verify_floor_cm) [cm], since a relative test of a zero displacement is void).
     halving_rel_tol : the largest change of Δx and ⟨T²⟩ when the design is re-simulated with
@@ -61,6 +70,8 @@ class SolveOptions:
     steps_per_cycle: int = 400
     multistart: int = DEFAULT_MULTISTART
     seed: int = 0
+    screen_steps_per_cycle: int | None = DEFAULT_SCREEN_STEPS
+    screen_keep: int = 3
     verify_rel_tol: float = 0.01
     verify_floor_cm: float = 0.01
     halving_rel_tol: float | None = 0.02
@@ -73,6 +84,10 @@ class SolveOptions:
         integer("codesign.steps_per_cycle", self.steps_per_cycle, lo=4, hi=100000, even=True)
         integer("codesign.multistart", self.multistart, lo=0, hi=1000)
         integer("codesign.seed", self.seed, lo=0)
+        if self.screen_steps_per_cycle is not None:
+            integer("codesign.screen_steps_per_cycle", self.screen_steps_per_cycle, lo=4,
+                    hi=100000, even=True)
+        integer("codesign.screen_keep", self.screen_keep, lo=1, hi=1000)
         number("codesign.verify_rel_tol", self.verify_rel_tol, lo=0, hi=1, lo_open=True)
         number("codesign.verify_floor_cm", self.verify_floor_cm, lo=0, hi=1, unit="cm")
         if self.halving_rel_tol is not None:

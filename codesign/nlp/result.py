@@ -136,6 +136,7 @@ class CycleSolution:
     history: dict                 # per outer iteration: objective, inf_pr, inf_du
     starts: tuple                 # per start: where from, its design and figures, its optimum
     optima: tuple = ()            # distinct local optima reached: design, Δx, ⟨T²⟩, starts
+    screening: tuple = ()         # the multistart's searches on the coarse screening grid
     trajectory: object = field(default=None, repr=False)    # the cycle (simulate.Trajectory)
     warm_start: WarmStart | None = field(default=None, repr=False)
     problem: object = field(default=None, repr=False)
@@ -154,7 +155,7 @@ class CycleSolution:
             "verification": None if self.verification is None else self.verification.summary(),
             "iterations": self.iterations, "wall_time_s": self.wall_time_s,
             "steps_per_cycle": self.steps_per_cycle, "starts": list(self.starts),
-            "optima": list(self.optima),
+            "optima": list(self.optima), "screening": list(self.screening),
             "history": self.history,
             "options": None if self.options is None else self.options.to_dict(),
             "provenance": self.provenance,

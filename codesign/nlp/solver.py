@@ -83,14 +83,14 @@ def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart
                         f"speed, joint rates <= 12x the stroke rate)", t0)
     F0 = F_start if F0 is None else F0
     ctx = _Context(problem, options, eq, F0, cache)
-    results = _run_starts(ctx, red, all_starts, red_warm, say, executor, w_init)
+    results, screened = _run_starts(ctx, red, all_starts, red_warm, say, executor, w_init)
     best = min(results, key=ctx.rank)
     if best["w"] is None:
         return _failure(problem, options, space, eq, "reduced_failed",
                         "no start reached a solvable periodic cycle", t0)
     out = _polish(ctx, best, say)
     seen = min(results + [r["seed"] for r in results], key=ctx.rank)
-    return _solution(ctx, out, best, seen, results, t0)
+    return _solution(ctx, out, best, seen, results, t0, screened)
 
 
 class _Context:
@@ -186,32 +186,97 @@ def _one_start(ctx: _Context, red, d_start, warm, label) -> dict:
 
 
 def _start_task(args) -> dict:
-    """One multistart start in a worker: rebuild (cached per process) and run the feasible path."""
+    """One multistart start in a worker: rebuild (cached per process) and run the feasible path
+    on ``options.steps_per_cycle``; the result carries its rank there."""
     problem, options, F0, w_init, d_start, label = args
     space = DesignSpace.from_problem(problem, options)
     eq = CycleEquations(problem, space, options.steps_per_cycle)
-    return _one_start(_Context(problem, options, eq, F0),
-                      feasible_path.FeasiblePath(eq, w_init, problem), d_start, None, label)
+    ctx = _Context(problem, options, eq, F0)
+    out = _one_start(ctx, feasible_path.FeasiblePath(eq, w_init, problem), d_start, None, label)
+    out["rank"] = ctx.rank(out)
+    return out
 
 
-def _run_starts(ctx, red, starts, red_warm, say, executor, w_init) -> list:
+def _screen_steps(options, starts) -> int | None:
+    """The screening grid when the multistart is screened (module docstring), else None."""
+    n = options.screen_steps_per_cycle
+    lhs = sum(1 for _, label in starts if label == "multistart")
+    if n is None or n >= options.steps_per_cycle or lhs <= options.screen_keep:
+        return None
+    return n
+
+
+def _map(ctx, red, tasks, executor, say, what):
+    """Run start tasks: in this process with ``red`` when serial, else on the executor."""
+    if not tasks:
+        return []
+    if isinstance(executor, SerialExecutor):
+        out = []
+        for i, t in enumerate(tasks):
+            say(f"{what} {i + 1}/{len(tasks)} ({t[-1]})")
+            if t[1].steps_per_cycle == ctx.eq.N:
+                out.append(_one_start(ctx, red, t[4], None, t[5]))
+            else:
+                out.append(_start_task(t))
+        return out
+    say(f"{what}: {len(tasks)} on {'the executor' if executor else 'local processes'}")
+    with local_executor(executor, tasks=len(tasks)) as ex:
+        return list(ex.map(_start_task, tasks))
+
+
+def _run_starts(ctx, red, starts, red_warm, say, executor, w_init) -> tuple:
+    """(results on the solve's grid, screening results on the coarse grid or [])."""
     results = []
     say(f"start 1/{len(starts)}: feasible-path IPOPT over {ctx.eq.space.size} variables")
     results.append(_one_start(ctx, red, starts[0][0], red_warm, starts[0][1]))
-    rest = starts[1:]
-    if isinstance(executor, SerialExecutor):
-        for i, (ds, label) in enumerate(rest):
-            say(f"start {i + 2}/{len(starts)} ({label}): feasible-path IPOPT")
-            results.append(_one_start(ctx, red, ds, None, label))
-    elif rest:
-        say(f"starts 2..{len(starts)} on {'the executor' if executor else 'local processes'}")
-        tasks = [(ctx.problem, ctx.options, ctx.F0, w_init, ds, label) for ds, label in rest]
-        with local_executor(executor, tasks=len(tasks)) as ex:
-            results.extend(ex.map(_start_task, tasks))
+    rest, screened = starts[1:], []
+    n_screen = _screen_steps(ctx.options, rest)
+    if n_screen is not None:
+        lhs = [ds for ds, label in rest if label == "multistart"]
+        rest = [(ds, label) for ds, label in rest if label != "multistart"]
+        out = _screen(ctx, lhs, n_screen, executor, say)
+        if out is None:
+            rest = [(ds, "multistart") for ds in lhs] + rest
+        else:
+            screened, picked = out
+            rest = [(r["d"], f"multistart {i + 1} (from its {n_screen}-step optimum)")
+                    for i, r in picked] + rest
+    tasks = [(ctx.problem, ctx.options, ctx.F0, w_init, ds, label) for ds, label in rest]
+    results.extend(_map(ctx, red, tasks, executor, say, f"starts on {ctx.eq.N} steps"))
     for i, r in enumerate(results):
         say(f"start {i + 1} ({r['label']}): {r['status']} after {r['iters']} iterations, "
             f"Δx {r['F'][0]:.4f} cm, ⟨T²⟩ {r['F'][1]:.5g} N²·cm²")
-    return results
+    return results, screened
+
+
+def _screen(ctx, lhs, n_screen, executor, say) -> tuple | None:
+    """The multistart's starts searched on ``n_screen`` steps per cycle; (their results, the
+    ``screen_keep`` best distinct optima as (start index, result)), or None when the starting
+    design's cycle does not simulate on that grid (then every start runs on the solve's)."""
+    problem, options = ctx.problem, ctx.options.replace(steps_per_cycle=n_screen)
+    space = ctx.eq.space
+    d_user = space.start(problem)
+    lc = limit_cycle(problem, steps_per_cycle=n_screen, p=space.p_of(d_user), max_cycles=300,
+                     tol=1e-8)
+    if not lc.last.success:
+        say(f"no screening: the starting design's {n_screen}-step cycle did not simulate")
+        return None
+    w_c = CycleEquations(problem, space, n_screen, ctx.cache).guess_from_trajectory(
+        lc.last.trajectory)
+    tasks = [(problem, options, ctx.F0, w_c, d, f"multistart {i + 1}")
+             for i, d in enumerate(lhs)]
+    screened = _map(ctx, None, tasks, executor, say, f"screening on {n_screen} steps")
+    picked: list = []
+    for i in sorted(range(len(screened)), key=lambda i: screened[i]["rank"]):
+        if len(picked) == options.screen_keep or not np.isfinite(screened[i]["rank"]):
+            break
+        if all(np.max(np.abs(screened[i]["d"] - r["d"])) >= DISTINCT_TOL for _, r in picked):
+            picked.append((i, screened[i]))
+    for i, r in enumerate(screened):
+        say(f"screen {i + 1}: {r['status']} after {r['iters']} iterations, Δx {r['F'][0]:.4f} "
+            f"cm, ⟨T²⟩ {r['F'][1]:.5g} N²·cm² on {n_screen} steps"
+            f"{' — refined' if any(j == i for j, _ in picked) else ''}")
+    return screened, picked
 
 
 def _polish(ctx: _Context, best: dict, say) -> dict:
@@ -274,7 +339,10 @@ def cycle_trajectory(eq: CycleEquations, w, d, T) -> Trajectory:
                       v=np.vstack([np.full(Y.shape[1], np.nan), V]))
 
 
-def distinct_optima(ctx: _Context, results: list, tol: float = 1e-3) -> list:
+DISTINCT_TOL = 1e-3   # scaled designs closer than this (max norm) are one optimum
+
+
+def distinct_optima(ctx: _Context, results: list, tol: float = DISTINCT_TOL) -> list:
     """The distinct local optima the starts reached (scaled designs within ``tol``, the same
     figures to 1e-6 relative), best first, each with how many starts reached it."""
     found: list = []
@@ -305,7 +373,7 @@ def _seen_check(ctx: _Context, out: dict, seen: dict):
 
 
 def _solution(ctx: _Context, out: dict, best: dict, seen: dict, results: list,
-              t0) -> CycleSolution:
+              t0, screened=()) -> CycleSolution:
     eq, space, st = ctx.eq, ctx.eq.space, out["stats"]
     status = st["return_status"]
     red_iters = sum(r["iters"] for r in results)
@@ -316,6 +384,15 @@ def _solution(ctx: _Context, out: dict, best: dict, seen: dict, results: list,
                "status": r["status"], "iterations": r["iters"],
                "simulator_fallbacks": r["fallbacks"], "fallback_cycles": r["fallback_cycles"],
                "won": r is best} for r in results]
+    screen_n = ctx.options.screen_steps_per_cycle
+    refined = {r["label"].split(" (")[0] for r in results}
+    screening = [{"from": r["label"], "start": r["start"], "design": space.as_dict(r["d"]),
+                  "steps_per_cycle": screen_n, "cycle_displacement_cm": float(r["F"][0]),
+                  "torque_cost_N2cm2": float(r["F"][1]), "status": r["status"],
+                  "iterations": r["iters"], "simulator_fallbacks": r["fallbacks"],
+                  "fallback_cycles": r["fallback_cycles"], "refined": r["label"] in refined}
+                 for r in screened]
+    screen_iters = sum(r["iters"] for r in screened)
     viol = ctx.objective.value([out["dx"], out["T2"]], ctx.scales, ctx.bound)[1]
     unmet = _unmet(ctx, results) if viol > VIOL_TOL or "Infeasible" in status else ""
     message = _message(status, out["ver"], unmet)
@@ -333,9 +410,11 @@ def _solution(ctx: _Context, out: dict, best: dict, seen: dict, results: list,
         cycle_displacement_cm=out["dx"], torque_cost_N2cm2=out["T2"],
         objective=ctx.objective.name, verification=out["ver"],
         iterations={"reduced": int(red_iters), "polish": int(st["iter_count"]),
-                    "total": int(red_iters + st["iter_count"])},
+                    "screening": int(screen_iters),
+                    "total": int(red_iters + st["iter_count"] + screen_iters)},
         wall_time_s=time.perf_counter() - t0, steps_per_cycle=eq.N, history=history,
         starts=tuple(starts), optima=tuple(distinct_optima(ctx, results)),
+        screening=tuple(screening),
         trajectory=cycle_trajectory(eq, out["w"], out["d"], out["T"]),
         warm_start=ws, problem=ctx.problem, options=ctx.options, provenance=provenance())
 
