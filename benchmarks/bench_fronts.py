@@ -1,6 +1,7 @@
 """Benchmark: IPOPT's Pareto front against pymoo's NSGA-II front, 8 stiffnesses, one run.
 
-    python benchmarks/bench_fronts.py [--points 20] [--generations 200]
+    python benchmarks/bench_fronts.py [--points 20] [--generations 200] [--unscreened]
+                                      [--ipopt-only]
 
 IPOPT: the ε-constraint front (``codesign.pareto_front``, default options: multistart at the
 two ends, each budget point warm-started from its neighbour, slack points retried). NSGA-II:
@@ -29,9 +30,15 @@ def main():
     ap.add_argument("--points", type=int, default=20)
     ap.add_argument("--generations", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--unscreened", action="store_true",
+                    help="search the max-Δx end's further starts on the solve's own grid "
+                         "(screen_steps_per_cycle=None, the default before screening)")
+    ap.add_argument("--ipopt-only", action="store_true", help="skip the NSGA-II front")
     args = ap.parse_args()
     ref = cd.load_problem(ROOT / "problems" / "reference.yaml")
     pr, opts = family_problem(ref, "joint-wise asymmetric")
+    if args.unscreened:
+        opts = opts.replace(screen_steps_per_cycle=None)
     cd.solve(pr, opts.replace(ipopt={"max_iter": 1}, multistart=0))       # caches, not timed
     t0 = time.perf_counter()
     front = cd.pareto_front(pr, opts, args.points, progress=lambda m: print("  [ipopt]", m))
@@ -40,6 +47,8 @@ def main():
     hv_ip = hypervolume([p.cycle_displacement_cm for p in ok], [p.torque_cost_N2cm2 for p in ok])
     print(f"IPOPT front: {len(front.points)} points, {len(ok)} verified, {t_ip:.1f} s, "
           f"hypervolume {hv_ip:.6g}")
+    if args.ipopt_only:
+        return
     t0 = time.perf_counter()
     nsga = nsga2_baseline(pr, opts.free, generations=args.generations, seed=args.seed,
                           progress=lambda m: print("  [nsga2]", m, flush=True))
