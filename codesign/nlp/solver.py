@@ -10,8 +10,17 @@ What diverges, and why this shape (measured on the reference problem, N = 400): 
 full-space IPOPT solve from the simulator's cycle diverges unscaled (`Diverging_Iterates`, Δx →
 6e29 with 4 free k−) and, scaled and bounded, takes 80–500+ iterations depending on the start;
 the feasible path converges in 5–50 and hands the joint NLP a point at which it stops in 0–1.
-The landscape has several local optima (8 free stiffnesses: 4.79, 4.98 and 5.11 cm/cycle from
-different starts), hence ``multistart``: further seeded Latin-hypercube starting designs.
+The landscape has several local optima (8 free stiffnesses: 6.03, 5.93, 5.11, 4.98 and 4.81
+cm/cycle among others, from different starts), hence ``multistart``: further seeded
+Latin-hypercube starting designs.
+
+Screening: a start's search costs about the same wherever it ends, and only the basin it falls
+into matters to the global search. So the further starts run their feasible-path searches on
+``screen_steps_per_cycle`` (default 200) when that grid is coarser than the solve's, and only
+the ``screen_keep`` best distinct optima they reach start searches on the solve's grid, beside
+the problem's own design (never screened, nor are given starts). Measured, 8 free stiffnesses,
+N = 400: 73.4 s against 141.8 s with every start on 400 steps, the same answer (docs/CODESIGN.md,
+benchmarks/bench_global.py). Only designs evaluated on the solve's grid count as "seen".
 """
 from __future__ import annotations
 
@@ -431,6 +440,7 @@ def _failure(problem, options, space, eq, status, message, t0) -> CycleSolution:
     nan = math.nan
     return CycleSolution(False, status, message, False, {}, {}, nan, nan,
                          options.objective_entry.name, None,
-                         {"reduced": 0, "polish": 0, "total": 0}, time.perf_counter() - t0,
+                         {"reduced": 0, "polish": 0, "screening": 0, "total": 0},
+                         time.perf_counter() - t0,
                          eq.N, {}, tuple(), problem=problem, options=options,
                          provenance=provenance())
