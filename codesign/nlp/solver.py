@@ -282,9 +282,11 @@ def _screen(ctx, lhs, n_screen, executor, say) -> tuple | None:
         if all(np.max(np.abs(screened[i]["d"] - r["d"])) >= DISTINCT_TOL for _, r in picked):
             picked.append((i, screened[i]))
     for i, r in enumerate(screened):
+        r["refined"] = any(j == i for j, _ in picked)
+    for i, r in enumerate(screened):
         say(f"screen {i + 1}: {r['status']} after {r['iters']} iterations, Δx {r['F'][0]:.4f} "
             f"cm, ⟨T²⟩ {r['F'][1]:.5g} N²·cm² on {n_screen} steps"
-            f"{' — refined' if any(j == i for j, _ in picked) else ''}")
+            f"{' — refined' if r['refined'] else ''}")
     return screened, picked
 
 
@@ -394,12 +396,11 @@ def _solution(ctx: _Context, out: dict, best: dict, seen: dict, results: list,
                "simulator_fallbacks": r["fallbacks"], "fallback_cycles": r["fallback_cycles"],
                "won": r is best} for r in results]
     screen_n = ctx.options.screen_steps_per_cycle
-    refined = {r["label"].split(" (")[0] for r in results}
     screening = [{"from": r["label"], "start": r["start"], "design": space.as_dict(r["d"]),
                   "steps_per_cycle": screen_n, "cycle_displacement_cm": float(r["F"][0]),
                   "torque_cost_N2cm2": float(r["F"][1]), "status": r["status"],
                   "iterations": r["iters"], "simulator_fallbacks": r["fallbacks"],
-                  "fallback_cycles": r["fallback_cycles"], "refined": r["label"] in refined}
+                  "fallback_cycles": r["fallback_cycles"], "refined": r["refined"]}
                  for r in screened]
     screen_iters = sum(r["iters"] for r in screened)
     viol = ctx.objective.value([out["dx"], out["T2"]], ctx.scales, ctx.bound)[1]
