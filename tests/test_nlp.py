@@ -287,3 +287,31 @@ def test_an_exception_in_an_evaluation_is_raised_not_taken_for_a_hard_trial(refe
     monkeypatch.setattr(CycleEquations, "reduced_hessian", real)
     sol = solve(reference, UNIFORM)           # the next solve starts clean
     assert sol.success and sol.verified
+
+
+def test_another_periodic_cycle_is_named_not_taken_for_a_time_step_error():
+    """The NLP's cycle repeats from its own state (a) but the straight start settles on another
+    (b): the message says the design has another periodic cycle, and reads the half step (c)
+    against (b), whose cycle it re-simulates — here within 2 %, so the step is not blamed."""
+    from codesign.nlp.verify import _failure_parts
+    a = {"success": True, "message": "", "cycle_displacement_cm": 1.6267,
+         "torque_cost_N2cm2": 1390.7, "rel_diff_displacement": 1e-12, "rel_diff_torque_cost": 1e-12}
+    b = {"success": True, "message": "cycle repeated after 75 cycles",
+         "cycle_displacement_cm": -0.2328, "torque_cost_N2cm2": 1826.2,
+         "rel_diff_displacement": 1.143, "rel_diff_torque_cost": 0.313}
+    c = {"success": True, "message": "", "steps_per_cycle": 800, "cycle_displacement_cm": -0.2310,
+         "torque_cost_N2cm2": 1830.0, "rel_diff_displacement": 1.142, "rel_diff_torque_cost": 0.316}
+    parts = _failure_parts(a, b, c, (True, False, False), 1.6267, 1390.7, 0.02, 0.01)
+    assert len(parts) == 2
+    assert "another periodic cycle" in parts[0] and "-0.2328 cm vs NLP 1.6267 cm" in parts[0]
+    assert "-0.2310 cm against -0.2328 cm" in parts[1] and "not the cause" in parts[1]
+    assert "too coarse" not in " ".join(parts)
+    c_far = dict(c, cycle_displacement_cm=-0.2063)            # 11 % from (b): the step matters
+    parts = _failure_parts(a, b, c_far, (True, False, False), 1.6267, 1390.7, 0.02, 0.01)
+    assert "too coarse for it too" in parts[1]
+    # the same half-step figures with (b) agreeing with the NLP: read against the NLP's, as before
+    b_ok = dict(b, cycle_displacement_cm=1.6270, torque_cost_N2cm2=1390.0,
+                rel_diff_displacement=2e-4, rel_diff_torque_cost=5e-4)
+    parts = _failure_parts(a, b_ok, c, (True, True, False), 1.6267, 1390.7, 0.02, 0.01)
+    assert len(parts) == 1 and "the time step is too coarse" in parts[0]
+    assert "another periodic cycle" not in parts[0]

@@ -8,7 +8,11 @@ of (a) and (b) agree with the NLP's within ``verify_rel_tol``, those of (c) with
 re-simulating on the NLP's own grid cannot see a time step that is too coarse (20 steps per
 cycle reported 2.911 cm/cycle where 4000 give 4.004), (c) bounds that error. The displacement's differences are relative to max(|Δx|, ``verify_floor_cm``) (a
 relative test of a zero displacement, e.g. of symmetric springs, is meaningless without a
-floor). Measured halving changes of the uniform optimum (k− = 92.48): 0.83 % at 400 steps per
+floor). A design can have more than one periodic cycle: when (a) agrees and (b) does not, the
+NLP's cycle is a periodic motion of the design but not the one reached from rest, and the
+message says so (on the 8-variable front, ⟨T²⟩ ≤ 1 391 N²·cm²: the NLP's cycle gives 1.6267
+cm/cycle, the straight start settles on −0.2328); (c) is then read against (b), whose cycle it
+re-simulates, so that another orbit is not reported as a time-step error. Measured halving changes of the uniform optimum (k− = 92.48): 0.83 % at 400 steps per
 cycle, 1.56 % at 200, 2.9 % at 100, 16 % at 20.
 """
 from __future__ import annotations
@@ -38,7 +42,7 @@ def verify(problem, eq, w, d, dx, T2, rel_tol: float, floor_cm: float,
     p = eq.space.p_of(d)
     q0 = eq.layout.Y(w)[0]
     one = simulate(problem, steps_per_cycle=eq.N, cycles=1, y0=np.r_[0.0, q0[1:]], p=p)
-    a = {"success": one.success, **_agreement(
+    a = {"success": one.success, "message": one.message, **_agreement(
         one.success, one.cycle_displacement_cm[0] if one.success else None,
         one.torque_cost_N2cm2, dx, T2, floor_cm)}
     lc = limit_cycle(problem, steps_per_cycle=eq.N, p=p, max_cycles=300, tol=1e-7)
@@ -63,26 +67,54 @@ def verify(problem, eq, w, d, dx, T2, rel_tol: float, floor_cm: float,
                    f"; at half the step Δx {c['rel_diff_displacement']:.1e}, ⟨T²⟩ "
                    f"{c['rel_diff_torque_cost']:.1e} (tolerance {halving_tol:g})" if c else ""))
         return Verification(a, b, True, msg, c)
-    parts = []
-    if not ok_a:
-        parts.append("from the NLP state: " + (
-            f"Δx differs by {a['rel_diff_displacement']:.2%}, ⟨T²⟩ by "
-            f"{a['rel_diff_torque_cost']:.2%}" if one.success else one.message))
-    if not ok_b:
-        parts.append("from the straight start: " + (
-            f"Δx {b['cycle_displacement_cm']:.4f} cm vs NLP {dx:.4f} cm "
-            f"({b['rel_diff_displacement']:.2%}), ⟨T²⟩ {b['rel_diff_torque_cost']:.2%}; "
-            f"{lc.message}" if lc.last.success else lc.message))
-    if not ok_c:
-        parts.append(f"at half the time step ({c['steps_per_cycle']} steps/cycle): " + (
-            f"Δx {c['cycle_displacement_cm']:.4f} cm vs {dx:.4f} cm on the NLP's grid "
-            f"({c['rel_diff_displacement']:.2%}), ⟨T²⟩ {c['torque_cost_N2cm2']:.6g} vs "
-            f"{T2:.6g} N²·cm² ({c['rel_diff_torque_cost']:.2%}), tolerance {halving_tol:.0%}: "
-            f"the time step is too coarse" if c.get("success") else c["message"]))
+    parts = _failure_parts(a, b, c, (ok_a, ok_b, ok_c), dx, T2, halving_tol, floor_cm)
     if not ok_t:
         parts.append(f"the torque reaches {t_peak:.6g} N·cm on the re-simulated cycle, above "
                      f"stroke.max_torque_Ncm {t_max:g}")
     return Verification(a, b, False, "NOT verified — " + "; ".join(parts), c)
+
+
+def _failure_parts(a, b, c, oks, dx, T2, halving_tol, floor_cm) -> list:
+    """What failed, one clause per check. When the NLP's cycle repeats from its own state (a)
+    but the straight start settles elsewhere (b), the design has more than one periodic cycle
+    and the NLP's is not the one reached from rest; (c) is then read against (b), the cycle the
+    half step re-simulates, so that a different orbit is not reported as a time-step error."""
+    ok_a, ok_b, ok_c = oks
+    parts = []
+    if not ok_a:
+        parts.append("from the NLP state: " + (
+            f"Δx differs by {a['rel_diff_displacement']:.2%}, ⟨T²⟩ by "
+            f"{a['rel_diff_torque_cost']:.2%}" if a["success"] else a["message"]))
+    other_orbit = ok_a and not ok_b and b["success"]
+    if not ok_b:
+        parts.append("from the straight start: " + (
+            f"Δx {b['cycle_displacement_cm']:.4f} cm vs NLP {dx:.4f} cm "
+            f"({b['rel_diff_displacement']:.2%}), ⟨T²⟩ {b['rel_diff_torque_cost']:.2%}; "
+            f"{b['message']}" if b["success"] else b["message"]) + (
+            " — the NLP's cycle repeats from its own state, so this design has another "
+            "periodic cycle, and the NLP's is not the one reached from rest"
+            if other_orbit else ""))
+    if not ok_c:
+        head = f"at half the time step ({c['steps_per_cycle']} steps/cycle): "
+        if not c.get("success"):
+            parts.append(head + c["message"])
+        elif other_orbit:            # the half step re-simulates (b)'s cycle: compare with it
+            rd = _rel(c["cycle_displacement_cm"], b["cycle_displacement_cm"],
+                      max(floor_cm, 1e-12))
+            rt = _rel(c["torque_cost_N2cm2"], b["torque_cost_N2cm2"])
+            parts.append(head + (
+                f"the straight start's cycle has Δx {c['cycle_displacement_cm']:.4f} cm against "
+                f"{b['cycle_displacement_cm']:.4f} cm at the full step ({rd:.2%}), ⟨T²⟩ "
+                f"{rt:.2%}, tolerance {halving_tol:.0%}: " + (
+                    "the time step is too coarse for it too" if max(rd, rt) > halving_tol else
+                    "the step is not the cause")))
+        else:
+            parts.append(head + (
+                f"Δx {c['cycle_displacement_cm']:.4f} cm vs {dx:.4f} cm on the NLP's grid "
+                f"({c['rel_diff_displacement']:.2%}), ⟨T²⟩ {c['torque_cost_N2cm2']:.6g} vs "
+                f"{T2:.6g} N²·cm² ({c['rel_diff_torque_cost']:.2%}), tolerance "
+                f"{halving_tol:.0%}: the time step is too coarse"))
+    return parts
 
 
 def _halved(problem, eq, p, dx, T2, floor_cm, tol):
