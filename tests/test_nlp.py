@@ -305,7 +305,13 @@ def test_another_periodic_cycle_is_named_not_taken_for_a_time_step_error():
     assert len(parts) == 2
     assert "another periodic cycle" in parts[0] and "-0.2328 cm vs NLP 1.6267 cm" in parts[0]
     assert "-0.2310 cm against -0.2328 cm" in parts[1] and "not the cause" in parts[1]
-    assert "too coarse" not in " ".join(parts)
+    assert "too coarse" not in " ".join(parts) and "Floquet" not in parts[0]
+    stable = dict(a, max_abs_floquet_multiplier=0.691)
+    parts = _failure_parts(stable, b, c, (True, False, False), 1.6267, 1390.7, 0.02, 0.01)
+    assert "the NLP's cycle is stable, largest Floquet multiplier 0.691" in parts[0]
+    parts = _failure_parts(dict(a, max_abs_floquet_multiplier=1.7), b, c, (True, False, False),
+                           1.6267, 1390.7, 0.02, 0.01)
+    assert "unstable, largest Floquet multiplier 1.7" in parts[0]
     c_far = dict(c, cycle_displacement_cm=-0.2063)            # 11 % from (b): the step matters
     parts = _failure_parts(a, b, c_far, (True, False, False), 1.6267, 1390.7, 0.02, 0.01)
     assert "too coarse for it too" in parts[1]
@@ -315,3 +321,26 @@ def test_another_periodic_cycle_is_named_not_taken_for_a_time_step_error():
     parts = _failure_parts(a, b_ok, c, (True, True, False), 1.6267, 1390.7, 0.02, 0.01)
     assert len(parts) == 1 and "the time step is too coarse" in parts[0]
     assert "another periodic cycle" not in parts[0]
+
+
+def test_floquet_multiplier_is_the_rate_a_perturbation_decays_per_cycle():
+    """A soft asymmetric design (the straight-start cycle of a front point's design, N = 200):
+    the largest |Floquet multiplier| by central differences of one cycle equals the measured
+    per-cycle decay of a small perturbation of the joint angles (0.8035 here)."""
+    from codesign.nlp.verify import floquet_max_abs
+    from codesign.problem import load_problem
+    from codesign.simulate import simulate
+    pr = load_problem(PROBLEMS / "reference.yaml", [
+        "design.spring=asymmetric", "design.k_plus=[70.123,1.934,526.745,4.596]",
+        "design.k_minus=[21.87,19.834,6.002,13.209]"])
+    N = 200
+    lc = limit_cycle(pr, steps_per_cycle=N, max_cycles=300, tol=1e-10)
+    assert lc.converged
+    y0 = lc.last.trajectory.y[-N - 1].copy()
+    y0[0] = 0.0
+    mu = floquet_max_abs(pr, N, None, y0)
+    y = y0.copy()
+    y[1:] += 1e-4
+    on, off = (simulate(pr, steps_per_cycle=N, cycles=6, y0=s).trajectory.y for s in (y0, y))
+    dev = [np.linalg.norm(off[k * N][1:] - on[k * N][1:]) for k in (5, 6)]
+    assert 0.5 < mu < 1 and abs(dev[1] / dev[0] - mu) < 1e-3 * mu

@@ -12,7 +12,10 @@ floor). A design can have more than one periodic cycle: when (a) agrees and (b) 
 NLP's cycle is a periodic motion of the design but not the one reached from rest, and the
 message says so (on the 8-variable front, ⟨T²⟩ ≤ 1 391 N²·cm²: the NLP's cycle gives 1.6267
 cm/cycle, the straight start settles on −0.2328); (c) is then read against (b), whose cycle it
-re-simulates, so that another orbit is not reported as a time-step error. Measured halving changes of the uniform optimum (k− = 92.48): 0.83 % at 400 steps per
+re-simulates, so that another orbit is not reported as a time-step error. The message then also
+gives the NLP's cycle's largest Floquet multiplier (:func:`floquet_max_abs`): below 1 it is a
+second attracting cycle (0.691 at that point), above 1 a cycle the appendage cannot stay on.
+Measured halving changes of the uniform optimum (k− = 92.48): 0.83 % at 400 steps per
 cycle, 1.56 % at 200, 2.9 % at 100, 16 % at 20.
 """
 from __future__ import annotations
@@ -54,6 +57,8 @@ def verify(problem, eq, w, d, dx, T2, rel_tol: float, floor_cm: float,
     ok_b = lc.last.success and b["rel_diff_displacement"] <= rel_tol and \
         b["rel_diff_torque_cost"] <= rel_tol
     c, ok_c = _halved(problem, eq, p, dx, T2, floor_cm, halving_tol)
+    if ok_a and not ok_b and lc.last.success:     # another cycle from rest: is the NLP's stable?
+        a["max_abs_floquet_multiplier"] = floquet_max_abs(problem, eq.N, p, np.r_[0.0, q0[1:]])
     t_max, t_peak = problem.stroke.max_torque_Ncm, None
     if t_max is not None and lc.last.success:         # the motor's limit on the re-simulation
         t_peak = float(np.max(np.abs(lc.last.trajectory.torque[-eq.N:])))
@@ -92,7 +97,7 @@ def _failure_parts(a, b, c, oks, dx, T2, halving_tol, floor_cm) -> list:
             f"({b['rel_diff_displacement']:.2%}), ⟨T²⟩ {b['rel_diff_torque_cost']:.2%}; "
             f"{b['message']}" if b["success"] else b["message"]) + (
             " — the NLP's cycle repeats from its own state, so this design has another "
-            "periodic cycle, and the NLP's is not the one reached from rest"
+            "periodic cycle, and the NLP's is not the one reached from rest" + _stability(a)
             if other_orbit else ""))
     if not ok_c:
         head = f"at half the time step ({c['steps_per_cycle']} steps/cycle): "
@@ -115,6 +120,39 @@ def _failure_parts(a, b, c, oks, dx, T2, halving_tol, floor_cm) -> list:
                 f"{T2:.6g} N²·cm² ({c['rel_diff_torque_cost']:.2%}), tolerance "
                 f"{halving_tol:.0%}: the time step is too coarse"))
     return parts
+
+
+def _stability(a: dict) -> str:
+    mu = a.get("max_abs_floquet_multiplier")
+    if mu is None:
+        return ""
+    return (f" (the NLP's cycle is stable, largest Floquet multiplier {mu:.3g}: a second "
+            f"attracting cycle, reached from other initial states)" if mu < 1 else
+            f" (the NLP's cycle is unstable, largest Floquet multiplier {mu:.3g}: the "
+            f"appendage cannot stay on it)")
+
+
+def floquet_max_abs(problem, N: int, p, y0, h: float = 1e-6) -> float | None:
+    """The largest |Floquet multiplier| of the periodic cycle through state y0 = (x, q): the
+    spectral radius of the one-cycle map's Jacobian ∂q_N/∂q_0 (x is cyclic and left out), by
+    central differences of one simulated cycle per perturbed joint angle (2 × joints cycles).
+    Below 1 the cycle attracts its neighbourhood; None if a simulation fails. The multipliers
+    are insensitive to h here: 0.69133 and 0.01982 at 1e-4, 1e-5 and 1e-6 rad (the cycle at
+    ⟨T²⟩ ≤ 1 391 N²·cm² of the 8-variable front)."""
+    y0 = np.asarray(y0, float)
+    n = len(y0) - 1
+    M = np.empty((n, n))
+    for j in range(n):
+        ends = []
+        for sign in (1.0, -1.0):
+            y = y0.copy()
+            y[j + 1] += sign * h
+            r = simulate(problem, steps_per_cycle=N, cycles=1, y0=y, p=p)
+            if not r.success:
+                return None
+            ends.append(r.trajectory.y[-1][1:])
+        M[:, j] = (ends[0] - ends[1]) / (2 * h)
+    return float(np.max(np.abs(np.linalg.eigvals(M))))
 
 
 def _halved(problem, eq, p, dx, T2, floor_cm, tol):
