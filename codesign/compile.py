@@ -7,6 +7,10 @@ system C compiler (``$CC``, default ``gcc``) into a shared library cached under
 calls the compiled C entry point directly through ``ctypes`` with numpy buffers. The compiled
 function computes the same numbers as the interpreted one (same expression graph; tested).
 
+:func:`native_map` compiles a step function once for every grid: its C and a loop over the
+steps whose count is an argument (CasADi's own map writes the count into its C, so each grid
+compiled its own copy; the same bits either way, tested).
+
 If no compiler is available, or ``CODESIGN_JIT=0``, the interpreter runs behind the same
 interface and a single warning says so: results are the same, only slower.
 
@@ -55,6 +59,41 @@ def native(fun: ca.Function):
     return NativeFunction(fun, lib)
 
 
+def native_map(fun: ca.Function, n: int):
+    """``native(fun.map(n))``, the same numbers, from a library that does not depend on n: the
+    C of ``fun`` and a loop over the n steps (:data:`_MAP_LOOP`) whose count is an argument.
+    CasADi's own map writes n into its C, so every grid compiled its own copy of each step
+    function (the Hessian blocks: 10–20 s each; a fresh test run compiled 20 of them)."""
+    lib = _library(fun, map_loop=True)
+    if lib is None:
+        return _Interpreted(fun.map(n))
+    if os.environ.get("CODESIGN_NATIVE", "1") in ("0", "false", "no"):
+        return _Interpreted(ca.external(fun.name(), str(lib)).map(n))
+    return NativeFunction(fun, lib, n_map=n)
+
+
+# Step k of a map reads and writes the k-th block of every (dense, column-major) argument,
+# as CasADi's serial map does; the step function is called with the same work arrays each time.
+_MAP_LOOP = """
+CASADI_SYMBOL_EXPORT int {name}_map(const casadi_real** arg, casadi_real** res,
+                                    casadi_int* iw, casadi_real* w, int n) {{
+  static const casadi_int nnz_in[{n_in}] = {{{nnz_in}}};
+  static const casadi_int nnz_out[{n_out}] = {{{nnz_out}}};
+  const casadi_real* a[{n_arg}];
+  casadi_real* r[{n_res}];
+  int k, i;
+  for (i = 0; i < {n_arg}; ++i) a[i] = 0;
+  for (i = 0; i < {n_res}; ++i) r[i] = 0;
+  for (k = 0; k < n; ++k) {{
+    for (i = 0; i < {n_in}; ++i) a[i] = arg[i] + k * nnz_in[i];
+    for (i = 0; i < {n_out}; ++i) r[i] = res[i] + k * nnz_out[i];
+    if ({name}(a, r, iw, w, 0)) return 1;
+  }}
+  return 0;
+}}
+"""
+
+
 class _Interpreted:
     """The fallback: the same call signature over CasADi's interpreter."""
 
@@ -73,7 +112,7 @@ class NativeFunction:
     work sizes of ``name_work``; outputs come back as fresh (n, m) float arrays (column-major
     data, as CasADi stores a dense matrix)."""
 
-    def __init__(self, fun: ca.Function, lib: Path):
+    def __init__(self, fun: ca.Function, lib: Path, n_map: int | None = None):
         for i in range(fun.n_in()):
             if not fun.sparsity_in(i).is_dense():
                 raise ValueError(f"native: input {fun.name_in(i)} of {fun.name()} is sparse")
@@ -88,15 +127,17 @@ class NativeFunction:
         work = getattr(self._lib, f"{self.name}_work")
         work(*[ctypes.byref(v) for v in sz])
         n_arg, n_res, n_iw, n_w = (max(int(v.value), 1) for v in sz)
-        self.in_shapes = [tuple(fun.size_in(i)) for i in range(fun.n_in())]
-        self.out_shapes = [tuple(fun.size_out(i)) for i in range(fun.n_out())]
+        k = 1 if n_map is None else int(n_map)      # a map over k steps: k blocks of columns
+        self.in_shapes = [(fun.size1_in(i), k * fun.size2_in(i)) for i in range(fun.n_in())]
+        self.out_shapes = [(fun.size1_out(i), k * fun.size2_out(i)) for i in range(fun.n_out())]
         self._arg = (ctypes.c_void_p * max(n_arg, len(self.in_shapes)))()
         self._res = (ctypes.c_void_p * max(n_res, len(self.out_shapes)))()
         self._iw = np.zeros(n_iw, dtype=np.int64 if int_t is ctypes.c_int64 else np.int32)
         self._w = np.zeros(n_w)
-        self._f = getattr(self._lib, self.name)
+        self._f = getattr(self._lib, self.name if n_map is None else f"{self.name}_map")
         self._f.restype = ctypes.c_int
         self._f.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        self._last = 0 if n_map is None else k      # mem 0, or the map's step count
 
     def __call__(self, *args):
         if len(args) != len(self.in_shapes):
@@ -116,7 +157,7 @@ class NativeFunction:
         outs = [np.empty((m, n)) for n, m in self.out_shapes]      # transposed: column-major
         for i, o in enumerate(outs):
             self._res[i] = o.ctypes.data
-        if self._f(self._arg, self._res, self._iw.ctypes.data, self._w.ctypes.data, 0):
+        if self._f(self._arg, self._res, self._iw.ctypes.data, self._w.ctypes.data, self._last):
             raise RuntimeError(f"{self.name}: the compiled function reported an error")
         return [o.T for o in outs]
 
@@ -134,8 +175,9 @@ def _notice_once() -> None:
               f"{cache_dir()})", file=sys.stderr, flush=True)
 
 
-def _library(fun: ca.Function) -> Path | None:
-    """The shared library of ``fun``'s generated C (built and cached on first use), or None."""
+def _library(fun: ca.Function, map_loop: bool = False) -> Path | None:
+    """The shared library of ``fun``'s generated C (built and cached on first use), or None;
+    with ``map_loop``, also its n-step loop ``<name>_map`` (:func:`native_map`)."""
     global _WARNED
     cc = os.environ.get("CC", "gcc")
     if not jit_enabled() or shutil.which(cc) is None:
@@ -150,6 +192,14 @@ def _library(fun: ca.Function) -> Path | None:
         cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         cg.add(fun)
         cg.generate(tmp + os.sep)
+        if map_loop:
+            with open(src, "a") as f:
+                f.write(_MAP_LOOP.format(
+                    name=name, n_in=fun.n_in(), n_out=fun.n_out(),
+                    n_arg=max(fun.sz_arg(), fun.n_in()), n_res=max(fun.sz_res(), fun.n_out()),
+                    nnz_in=", ".join(str(fun.nnz_in(i)) for i in range(fun.n_in())),
+                    nnz_out=", ".join(str(fun.nnz_out(i)) for i in range(fun.n_out()))))
+            name = f"map_{name}"
         code = src.read_bytes()
         digest = hashlib.sha256(code + ca.__version__.encode() + " ".join(CFLAGS).encode()
                                 ).hexdigest()[:20]

@@ -344,3 +344,31 @@ def test_floquet_multiplier_is_the_rate_a_perturbation_decays_per_cycle():
     on, off = (simulate(pr, steps_per_cycle=N, cycles=6, y0=s).trajectory.y for s in (y0, y))
     dev = [np.linalg.norm(off[k * N][1:] - on[k * N][1:]) for k in (5, 6)]
     assert 0.5 < mu < 1 and abs(dev[1] / dev[0] - mu) < 1e-3 * mu
+
+
+def test_one_compiled_step_serves_every_grid_with_the_bits_of_casadis_map(reference,
+                                                                         tmp_path, monkeypatch):
+    """compile.native_map: the step's C and an n-step loop, one library for every grid, equal
+    bit for bit to CasADi's map compiled for the grid (per-step and broadcast inputs alike)."""
+    from codesign.compile import cache_dir, native, native_map
+    from codesign.nlp.cycle import _CycleFunctions
+    cf = _CycleFunctions(reference, DesignSpace.from_problem(reference, UNIFORM), 20)
+    monkeypatch.setenv("CODESIGN_CACHE", str(tmp_path))         # count this test's libraries
+    rng = np.random.default_rng(3)
+    for f in (cf.step, cf.step_jac):
+        for N in (20, 40):
+            args = [rng.normal(size=(f.size1_in(i), f.size2_in(i) * N)) for i in range(f.n_in())]
+            args[3] = rng.normal(size=f.size1_in(3))                # p: the same at every step
+            got = native_map(f, N)(*args)
+            assert [g.shape for g in got] == [(f.size1_out(i), f.size2_out(i) * N)
+                                              for i in range(f.n_out())]
+            if N == 20:
+                for x, y in zip(native(f.map(N))(*args), got):
+                    assert np.array_equal(x, y)
+            else:                             # 40 steps = the two halves' 20 steps each
+                halves = [native_map(f, 20)(*[a if a.ndim == 1 else
+                                              np.hsplit(a, 2)[h] for a in args]) for h in (0, 1)]
+                for j, g in enumerate(got):
+                    assert np.array_equal(g, np.hstack([halves[0][j], halves[1][j]]))
+    libs = sorted(q.name.rsplit("_", 1)[0] for q in cache_dir().glob("map_cycle_step*.so"))
+    assert libs == ["map_cycle_step", "map_cycle_step_jac"]       # one of each for both grids

@@ -34,7 +34,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..cache import DEFAULT
-from ..compile import native
+from ..compile import native, native_map
 from ..model import build_model, stroke_grid, structure_key
 from ..model.stroke import stroke_rate
 from .design import DesignSpace, ModelInputs
@@ -145,8 +145,11 @@ class _CycleFunctions:
         g_rt = ca.substitute(ca.gradient(ell, rt), dd, ca.DM.zeros(nd))
         self.step_hess = ca.Function("cycle_step_hess", ins + [du, lam, cw],
                                      [ca.densify(Hz), g_rt])
-        self._map = native(self.step.map(N))
-        self._map_jac = native(self.step_jac.map(N))
+        # the step and its Jacobian blocks are compiled once for every grid (native_map: the
+        # same bits as CasADi's map, tested); the Hessian blocks carry N in ℓ_k as a constant —
+        # as an input it changed their last bits (measured), and paths follow those
+        self._map = native_map(self.step, N)
+        self._map_jac = native_map(self.step_jac, N)
         self._map_hess = native(self.step_hess.map(N))
         self._pattern()
 
