@@ -372,3 +372,33 @@ def test_one_compiled_step_serves_every_grid_with_the_bits_of_casadis_map(refere
                     assert np.array_equal(g, np.hstack([halves[0][j], halves[1][j]]))
     libs = sorted(q.name.rsplit("_", 1)[0] for q in cache_dir().glob("map_cycle_step*.so"))
     assert libs == ["map_cycle_step", "map_cycle_step_jac"]       # one of each for both grids
+
+
+def test_grid_constants_become_run_time_values_with_the_same_bits(tmp_path, monkeypatch):
+    """A step function whose C carries the grid as constants (as the Hessian blocks do: CasADi
+    folds N h/T and 1/N): one library for two grids, each with the bits of its own C, found
+    again without the variant; a variant that differs in more than constants gets its own
+    library per grid, also exact."""
+    from codesign.compile import cache_dir, native, native_map
+    monkeypatch.setenv("CODESIGN_CACHE", str(tmp_path))
+    x, h, c = (ca.SX.sym(s) for s in ("x", "h", "c"))
+
+    def blocks(n):
+        ell = c * ca.sin(x) ** 2 / n * (n * h / 0.7)
+        return ca.Function("grid_blocks", [x, h, c],
+                           [ca.densify(ca.hessian(ell, ca.vertcat(x, h))[0])])
+    rng = np.random.default_rng(5)
+    for n in (20, 40, 20):
+        args = [rng.normal(size=(1, n)) for _ in range(3)]
+        got = native_map(blocks(n), n, variant=lambda: blocks(n + 2))(*args)
+        assert np.array_equal(got[0], native(blocks(n).map(n))(*args)[0])
+    assert len(list(cache_dir().glob("map_grid_blocks_*.so"))) == 1
+    assert len(list(cache_dir().glob("map_grid_blocks_*.json"))) == 2     # one per grid's C
+    monkeypatch.setenv("CODESIGN_CACHE", str(tmp_path / "other"))
+    other = ca.Function("grid_blocks", [x, h, c], [ca.densify(ca.cos(x) * h)])   # not constants
+    args = [rng.normal(size=(1, 20)) for _ in range(3)]
+    for _ in range(2):                    # the second time from the remembered decision
+        got = native_map(blocks(20), 20, variant=lambda: other)(*args)
+        assert np.array_equal(got[0], native(blocks(20).map(20))(*args)[0])
+    assert not list(cache_dir().glob("map_grid_blocks_*.so"))
+    assert len(list(cache_dir().glob("map20_grid_blocks_*.so"))) == 1   # this grid's own

@@ -34,7 +34,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..cache import DEFAULT
-from ..compile import native, native_map
+from ..compile import native_map
 from ..model import build_model, stroke_grid, structure_key
 from ..model.stroke import stroke_rate
 from .design import DesignSpace, ModelInputs
@@ -140,17 +140,19 @@ class _CycleFunctions:
         # h_k/T written as (N h_k/T)/N: on a uniform grid N h_k/T is 1 and ℓ_k is bit for bit
         # c T_k²/N, the form of the uniform grid's figures before the grid could move (the
         # 20-variable solve's path depends on such last-bit differences: measured)
-        ell = cw * Te ** 2 / N * (N * ue[2] / st.period_s) - ca.dot(lam, ge)
-        Hz = ca.substitute(ca.hessian(ell, z)[0], dd, ca.DM.zeros(nd))
-        g_rt = ca.substitute(ca.gradient(ell, rt), dd, ca.DM.zeros(nd))
-        self.step_hess = ca.Function("cycle_step_hess", ins + [du, lam, cw],
-                                     [ca.densify(Hz), g_rt])
-        # the step and its Jacobian blocks are compiled once for every grid (native_map: the
-        # same bits as CasADi's map, tested); the Hessian blocks carry N in ℓ_k as a constant —
-        # as an input it changed their last bits (measured), and paths follow those
+        def hess(n):                          # the blocks for a grid of n steps
+            ell = cw * Te ** 2 / n * (n * ue[2] / st.period_s) - ca.dot(lam, ge)
+            Hz = ca.substitute(ca.hessian(ell, z)[0], dd, ca.DM.zeros(nd))
+            g_rt = ca.substitute(ca.gradient(ell, rt), dd, ca.DM.zeros(nd))
+            return ca.Function("cycle_step_hess", ins + [du, lam, cw], [ca.densify(Hz), g_rt])
+        self.step_hess = hess(N)
+        # compiled once for every grid (compile.native_map, the same bits as CasADi's map:
+        # tested). N stays a constant of the Hessian blocks — CasADi folds it (N h/T ... /N
+        # cancels), and as an input it changed their last bits, which paths follow — so the
+        # C of another grid's blocks tells which of their constants are the grid's
         self._map = native_map(self.step, N)
         self._map_jac = native_map(self.step_jac, N)
-        self._map_hess = native(self.step_hess.map(N))
+        self._map_hess = native_map(self.step_hess, N, variant=lambda: hess(N + 2))
         self._pattern()
 
     # -- sparsity pattern --------------------------------------------------------------
