@@ -72,8 +72,11 @@ def native_map(fun: ca.Function, n: int, variant=None):
     they read the values of ``fun``'s own literals at run time instead, so one library serves
     every grid with the bits of each grid's own C. Which library and which values a grid's C
     maps to is remembered next to the libraries, so the variant is built only once."""
+    if not jit_enabled() or shutil.which(os.environ.get("CC", "gcc")) is None:
+        _library(fun)                         # says once that the interpreter runs instead
+        return _Interpreted(fun.map(n))
     code, consts = _c_source(fun), np.zeros(0)
-    if variant is not None and jit_enabled():
+    if variant is not None:
         known = _read_index(fun, code)
         if known == "per grid":
             return native(fun.map(n))
