@@ -72,8 +72,7 @@ def native_map(fun: ca.Function, n: int, variant=None):
     they read the values of ``fun``'s own literals at run time instead, so one library serves
     every grid with the bits of each grid's own C. Which library and which values a grid's C
     maps to is remembered next to the libraries, so the variant is built only once."""
-    if not jit_enabled() or shutil.which(os.environ.get("CC", "gcc")) is None:
-        _library(fun)                         # says once that the interpreter runs instead
+    if _compiler() is None:
         return _Interpreted(fun.map(n))
     code, consts = _c_source(fun), np.zeros(0)
     if variant is not None:
@@ -105,9 +104,7 @@ def _map_function(fun, n, lib, consts):
 
 
 def _index_path(fun, code: str) -> Path:
-    digest = hashlib.sha256(code.encode() + ca.__version__.encode() + " ".join(CFLAGS).encode()
-                            ).hexdigest()[:20]
-    return cache_dir() / f"map_{fun.name()}_{digest}.json"
+    return cache_dir() / f"map_{fun.name()}_{_digest(code.encode())}.json"
 
 
 def _read_index(fun, code: str):
@@ -267,6 +264,25 @@ def _notice_once() -> None:
               f"{cache_dir()})", file=sys.stderr, flush=True)
 
 
+def _compiler() -> str | None:
+    """The C compiler to use, or None (``CODESIGN_JIT=0``, or none found: said once)."""
+    global _WARNED
+    cc = os.environ.get("CC", "gcc")
+    if jit_enabled() and shutil.which(cc) is not None:
+        return cc
+    if not _WARNED and jit_enabled():
+        warnings.warn(f"codesign: no C compiler ({cc!r}) found; using CasADi's interpreter "
+                      f"(same results, ~10x slower)", RuntimeWarning, stacklevel=3)
+        _WARNED = True
+    return None
+
+
+def _digest(code: bytes) -> str:
+    """The cache key of a C source: its text, CasADi's version and the compiler flags."""
+    return hashlib.sha256(code + ca.__version__.encode() + " ".join(CFLAGS).encode()
+                          ).hexdigest()[:20]
+
+
 def _c_source(fun: ca.Function) -> str:
     """CasADi's generated C of ``fun`` (no header)."""
     name = fun.name()
@@ -283,12 +299,8 @@ def _library(fun: ca.Function, source: str | None = None, map_loop: bool = False
     use), or None; with ``map_loop``, also its n-step loop ``<name>_map`` (:func:`native_map`),
     reading ``n_consts`` grid constants."""
     global _WARNED
-    cc = os.environ.get("CC", "gcc")
-    if not jit_enabled() or shutil.which(cc) is None:
-        if not _WARNED and jit_enabled():
-            warnings.warn(f"codesign: no C compiler ({cc!r}) found; using CasADi's interpreter "
-                          f"(same results, ~10x slower)", RuntimeWarning, stacklevel=2)
-            _WARNED = True
+    cc = _compiler()
+    if cc is None:
         return None
     name = fun.name()
     text = source if source is not None else _c_source(fun)
@@ -303,9 +315,7 @@ def _library(fun: ca.Function, source: str | None = None, map_loop: bool = False
         src = Path(tmp) / f"{name}.c"
         src.write_text(text)
         code = text.encode()
-        digest = hashlib.sha256(code + ca.__version__.encode() + " ".join(CFLAGS).encode()
-                                ).hexdigest()[:20]
-        lib = cache_dir() / f"{name}_{digest}.so"
+        lib = cache_dir() / f"{name}_{_digest(code)}.so"
         if not lib.exists():
             _notice_once()
             lib.parent.mkdir(parents=True, exist_ok=True)
