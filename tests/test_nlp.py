@@ -312,6 +312,9 @@ def test_another_periodic_cycle_is_named_not_taken_for_a_time_step_error():
     parts = _failure_parts(dict(a, max_abs_floquet_multiplier=1.7), b, c, (True, False, False),
                            1.6267, 1390.7, 0.02, 0.01)
     assert "unstable, largest Floquet multiplier 1.7" in parts[0]
+    parts = _failure_parts(dict(a, max_abs_floquet_multiplier=None), b, c, (True, False, False),
+                           1.6267, 1390.7, 0.02, 0.01)
+    assert "its stability is not known" in parts[0]
     c_far = dict(c, cycle_displacement_cm=-0.2063)            # 11 % from (b): the step matters
     parts = _failure_parts(a, b, c_far, (True, False, False), 1.6267, 1390.7, 0.02, 0.01)
     assert "too coarse for it too" in parts[1]

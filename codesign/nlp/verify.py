@@ -104,9 +104,10 @@ def _failure_parts(a, b, c, oks, dx, T2, halving_tol, floor_cm) -> list:
         if not c.get("success"):
             parts.append(head + c["message"])
         elif other_orbit:            # the half step re-simulates (b)'s cycle: compare with it
-            rd = _rel(c["cycle_displacement_cm"], b["cycle_displacement_cm"],
-                      max(floor_cm, 1e-12))
-            rt = _rel(c["torque_cost_N2cm2"], b["torque_cost_N2cm2"])
+            r = _agreement(True, c["cycle_displacement_cm"], c["torque_cost_N2cm2"],
+                           b["cycle_displacement_cm"], b["torque_cost_N2cm2"],
+                           max(floor_cm, 1e-12))
+            rd, rt = r["rel_diff_displacement"], r["rel_diff_torque_cost"]
             parts.append(head + (
                 f"the straight start's cycle has Δx {c['cycle_displacement_cm']:.4f} cm against "
                 f"{b['cycle_displacement_cm']:.4f} cm at the full step ({rd:.2%}), ⟨T²⟩ "
@@ -123,9 +124,12 @@ def _failure_parts(a, b, c, oks, dx, T2, halving_tol, floor_cm) -> list:
 
 
 def _stability(a: dict) -> str:
-    mu = a.get("max_abs_floquet_multiplier")
-    if mu is None:
+    if "max_abs_floquet_multiplier" not in a:
         return ""
+    mu = a["max_abs_floquet_multiplier"]
+    if mu is None:
+        return (" (its stability is not known: a re-simulation from a perturbed state of the "
+                "NLP's cycle failed)")
     return (f" (the NLP's cycle is stable, largest Floquet multiplier {mu:.3g}: a second "
             f"attracting cycle, reached from other initial states)" if mu < 1 else
             f" (the NLP's cycle is unstable, largest Floquet multiplier {mu:.3g}: the "
