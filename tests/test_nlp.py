@@ -57,6 +57,76 @@ def test_adjoint_gradient_matches_finite_differences(reference):
             assert grad[i, j] == pytest.approx(fd[i], rel=1e-5, abs=1e-6 * abs(F[i]))
 
 
+def test_weighted_hessian_is_the_weighted_sum_of_the_figures_hessians(reference):
+    """IPOPT is given Σ c_i ∇²F_i from one evaluation of the Hessian blocks: the same as the
+    weighted sum of the two Hessians, each of which matches central differences of the
+    adjoint gradient."""
+    pr = reference.replace(**{"design.k_minus": [100, 60, 40, 20],
+                              "design.k_plus": [700, 500, 300, 100]})
+    space = DesignSpace.from_problem(pr, SolveOptions(multistart=0,
+                                                      free=("design.k_minus", "design.k_plus")))
+    eq = CycleEquations(pr, space, 200)
+    d = space.start(pr)
+    lc = limit_cycle(pr, steps_per_cycle=200, tol=1e-10)
+    w, _, _, lu = eq.solve_cycle(d, eq.guess_from_trajectory(lc.last.trajectory))
+    F, grad, lam = eq.reduced(d, w, lu)
+    H = eq.reduced_hessian(d, w, lu, lam)
+    c = np.array([-0.7, 2.3e-3])
+    Hw = eq.reduced_hessian(d, w, lu, lam, weights=c)
+    assert Hw.shape == (space.size, space.size)
+    ref = c[0] * H[0] + c[1] * H[1]
+    assert np.allclose(Hw, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+    j, eps = 5, 1e-5
+    e = np.zeros(space.size)
+    e[j] = eps
+    g = []
+    for dd in (d + e, d - e):
+        ww, rr, _, l2 = eq.solve_cycle(dd, w)
+        assert l2 is not None and rr <= 1e-9
+        g.append(eq.reduced(dd, ww, l2)[1])
+    fd = (g[0] - g[1]) / (2 * eps)
+    for i in range(2):
+        assert np.allclose(H[i][:, j], fd[i], rtol=1e-4, atol=1e-6 * np.abs(fd[i]).max())
+
+
+def test_lagrangian_hessian_is_the_chain_rule_through_the_figures():
+    """callbacks.lagrangian_hessian composes Σ (∂L/∂F_i) ∇²F_i with Jᵀ ∇²_F L J: against CasADi's
+    own Hessian of the same Lagrangian written out symbolically (a cost nonlinear in F, a
+    constraint, and a row linear in x)."""
+    import casadi as ca
+    from codesign.nlp.callbacks import Figures, lagrangian_hessian
+
+    def figs(x):
+        return np.array([np.sin(x[0]) * x[1] + x[2] ** 3, x[0] ** 2 + np.exp(x[1]) * x[2]])
+
+    def jac(x):
+        return np.array([[np.cos(x[0]) * x[1], np.sin(x[0]), 3 * x[2] ** 2],
+                         [2 * x[0], np.exp(x[1]) * x[2], np.exp(x[1])]])
+
+    def hess(x):
+        H0 = np.array([[-np.sin(x[0]) * x[1], np.cos(x[0]), 0], [np.cos(x[0]), 0, 0],
+                       [0, 0, 6 * x[2]]])
+        H1 = np.array([[2, 0, 0], [0, np.exp(x[1]) * x[2], np.exp(x[1])],
+                       [0, np.exp(x[1]), 0]])
+        return np.stack([H0, H1])
+    fig = Figures("toy_figures", 3, lambda x: (figs(x), jac(x)),
+                  weighted_hessian=lambda x, c: np.tensordot(c, hess(x), 1))
+    X, P = ca.MX.sym("x", 3), ca.MX.sym("p", 1)
+
+    def lagrangian(F, p, sig, lam):
+        return sig * (-F[0] * p[0] / ca.sqrt(F[1])) + lam[1] * F[1] ** 2
+    fun, keep = lagrangian_hessian(fig, X, P, fig(X), lagrangian, 2, convexify=False)
+    x = ca.SX.sym("x", 3)
+    Fx = ca.vertcat(ca.sin(x[0]) * x[1] + x[2] ** 3, x[0] ** 2 + ca.exp(x[1]) * x[2])
+    p, sig, lam = ca.SX.sym("p"), ca.SX.sym("s"), ca.SX.sym("l", 2)
+    Lx = lagrangian(Fx, p, sig, lam) + lam[0] * (x[0] - 2 * x[2])      # the linear row
+    exact = ca.Function("exact", [x, p, sig, lam], [ca.triu(ca.hessian(Lx, x)[0])])
+    args = ([0.3, 0.8, 0.4], [1.7], 0.9, [5.0, -0.6])
+    got, want = np.array(fun(*args)), np.array(exact(*args))
+    assert np.allclose(got, want, rtol=1e-12, atol=1e-12)
+    assert np.abs(want).max() > 0.1
+
+
 def test_uniform_optimum_agrees_with_fine_simulation_sweep(reference):
     uniform = reference
     sol = solve(reference, UNIFORM)

@@ -5,6 +5,15 @@ as a ``casadi.Callback`` with that Jacobian, and, when ``hessian(x) -> (2, n, n)
 exact second derivatives as the Jacobian of the Jacobian (IPOPT's exact Hessian); without it
 IPOPT needs ``hessian_approximation: limited-memory``. Used by the feasible path over the cycle
 (:mod:`codesign.nlp.feasible_path`) and the fully actuated limb (:mod:`codesign.actuated`).
+
+IPOPT needs only one combination of the figures' Hessians, that of its Lagrangian
+L = σ f(F) + λᵀ g(F) (plus rows linear in x). By the chain rule
+
+    ∇²ₓL = Σ_i (∂L/∂F_i) ∇²F_i + (∂F/∂x)ᵀ (∂²L/∂F²) (∂F/∂x),
+
+so :func:`lagrangian_hessian` asks ``weighted_hessian(x, c) -> Σ_i c_i ∇²F_i`` (n × n) for the one
+weighted sum, with c = ∂L/∂F: for the cycle that is one second-order adjoint instead of one
+per figure.
 """
 from __future__ import annotations
 
@@ -20,9 +29,10 @@ class Figures(ca.Callback):
     exception of a solve is kept; :meth:`raise_error` (called by the owner after each solve)
     raises it."""
 
-    def __init__(self, name: str, n: int, evaluate, hessian=None):
+    def __init__(self, name: str, n: int, evaluate, hessian=None, weighted_hessian=None):
         ca.Callback.__init__(self)
         self.n, self.evaluate, self.hessian = n, evaluate, hessian
+        self.weighted_hessian = weighted_hessian
         self.error: BaseException | None = None
         self.construct(name, {"enable_fd": False})
 
@@ -122,6 +132,56 @@ class _Hessian(ca.Callback):
         return [H.transpose(1, 0, 2).reshape(2 * n, n), ca.DM(2 * n, 2)]
 
 
+class WeightedHessian(ca.Callback):
+    """(x, c) ↦ Σ_i c_i ∇²F_i(x) (n × n) from ``fig.weighted_hessian``; never differentiated."""
+
+    def __init__(self, fig: Figures, name: str):
+        ca.Callback.__init__(self)
+        self.fig = fig
+        self.construct(name, {"enable_fd": False})
+
+    def get_n_in(self):
+        return 2
+
+    def get_n_out(self):
+        return 1
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self.fig.n, 1) if i == 0 else ca.Sparsity.dense(2, 1)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(self.fig.n, self.fig.n)
+
+    def eval(self, arg):
+        H = self.fig.guard(self.fig.weighted_hessian, arg[0].full().ravel(),
+                           arg[1].full().ravel())
+        return [ca.DM(np.asarray(H, float))]
+
+
+def lagrangian_hessian(fig: Figures, x: ca.MX, p: ca.MX, F: ca.MX, lagrangian, n_g: int,
+                       convexify: bool):
+    """IPOPT's ``hess_lag`` (x, p, σ, λ) for an NLP whose cost and constraints depend on x only
+    through the figures F = fig(x), except for rows linear in x (module docstring).
+    ``lagrangian(Fs, p, σ, λ)``: L as an expression in a figures symbol Fs. With ``convexify``
+    the Hessian goes through :class:`Convexified`. Returns the function and the callbacks to
+    keep alive with the solver."""
+    Fs, sig, lam = ca.MX.sym("F", 2), ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
+    L = lagrangian(Fs, p, sig, lam)
+    c, H2 = ca.gradient(L, Fs), ca.hessian(L, Fs)[0]
+    weights = ca.Function("lagrangian_weights", [Fs, p, sig, lam], [c, H2])
+    c_x, H2_x = weights(F, p, sig, lam)
+    wh = WeightedHessian(fig, f"{fig.name()}_weighted_hessian")
+    J = ca.jacobian(F, x)
+    H = wh(x, c_x) + ca.mtimes([J.T, H2_x, J])
+    conv = None
+    if convexify:
+        conv = Convexified("convexified_hessian", x.numel())
+        H = conv(H)
+    fun = ca.Function("hess_lag", [x, p, sig, lam], [ca.triu(H)],
+                      ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    return fun, (wh, conv, weights)
+
+
 class Convexified(ca.Callback):
     """H ↦ H when H (n × n, symmetric) is positive definite, else V |Λ| Vᵀ (H = V Λ Vᵀ): the
     eigenvalue modification of Newton's method for nonconvex problems (Greenstadt 1967; Nocedal
@@ -154,16 +214,3 @@ class Convexified(ca.Callback):
         if not np.all(np.isfinite(lam)) or lam.min() > 0:
             return [arg[0]]
         return [ca.DM((V * np.abs(lam)) @ V.T)]
-
-
-def convexified_hessian(x: ca.MX, p: ca.MX, f: ca.MX):
-    """IPOPT's ``hess_lag`` for the NLP (x, p, f) without general constraints: the Hessian of
-    σ f in x, exact (through the callbacks' second derivatives), then :class:`Convexified`.
-    Returns the function and the callback (keep both alive with the solver)."""
-    lam_f = ca.MX.sym("lam_f")
-    lam_g = ca.MX.sym("lam_g", 0)                 # IPOPT's signature: no constraints here
-    conv = Convexified("convexified_hessian", x.numel())
-    H = conv(ca.hessian(lam_f * f, x)[0])
-    fun = ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(H)],
-                      ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-    return fun, conv

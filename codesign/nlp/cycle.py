@@ -411,28 +411,37 @@ class CycleEquations:
         except RuntimeError:
             return None
 
-    def reduced_hessian(self, d, w, lu, lam):
+    def reduced_hessian(self, d, w, lu, lam, weights=None):
         """Exact Hessians (2, nd, nd) of (Δx, ⟨T²⟩)(d) at a converged cycle: Zᵀ ∇²ℓ_i Z with
-        ℓ_i = F_i − λ_iᵀ C and Z = [dw/dd; I] = [−(∂C/∂w)⁻¹ ∂C/∂d; I]."""
+        ℓ_i = F_i − λ_iᵀ C and Z = [dw/dd; I] = [−(∂C/∂w)⁻¹ ∂C/∂d; I]. With ``weights`` c (2,)
+        the one sum Σ_i c_i ∇²F_i (nd, nd) instead, from one evaluation of the blocks: ℓ is
+        linear in (λ, c), so the sum is Zᵀ ∇²(Σ c_i ℓ_i) Z (all IPOPT needs,
+        :func:`codesign.nlp.callbacks.lagrangian_hessian`)."""
         L, N, ny, nd = self.layout, self.N, self.layout.ny, self.space.size
         _, _, _, Jd, _ = self.jacobian(w, d)
         Z = np.vstack([-lu.solve(Jd), np.eye(nd)]) if nd else np.zeros((L.size, 0))
         args = self._args(w, d, with_du=True)
-        out = np.empty((2, nd, nd))
         nz = 3 * ny + nd
         # z_k = (Y_{k-1}, Y_k, Vs_k, d): the rows of Z that step k's Hessian block acts on
         Zk = np.concatenate([Z[self._hidx], np.broadcast_to(Z[L.size:], (N, nd, nd))], axis=1)
         curv = self._rate_curvature(d)
-        for i, c in enumerate((0.0, 1.0)):          # Δx is linear in w; ⟨T²⟩ carries c = 1
-            lam_steps = lam[i, 1:1 + 2 * ny * N].reshape(N, 2 * ny).T
-            H, g_rt = self._map_hess(*args, lam_steps, c)            # (nz, N·nz), (1, N)
+        # Δx is linear in w (its ℓ carries c = 0 on ⟨T²⟩); ⟨T²⟩ carries c = 1
+        if weights is None:
+            combos = [(lam[0], 0.0), (lam[1], 1.0)]
+        else:
+            c = np.asarray(weights, float)
+            combos = [(c[0] * lam[0] + c[1] * lam[1], float(c[1]))]
+        out = np.empty((len(combos), nd, nd))
+        for i, (lam_i, c_T) in enumerate(combos):
+            lam_steps = lam_i[1:1 + 2 * ny * N].reshape(N, 2 * ny).T
+            H, g_rt = self._map_hess(*args, lam_steps, c_T)          # (nz, N·nz), (1, N)
             Hk = H.reshape(nz, N, nz).transpose(1, 0, 2)            # step k's dense block
             M = np.einsum("kai,kab,kbj->ij", Zk, Hk, Zk, optimize=True)
             if curv is not None:              # + Σ_k ∂ℓ_k/∂rate_k ∂²rate_k/∂d_f²
                 f = self.space.fraction
                 M[f, f] += np.asarray(g_rt).ravel() @ curv
             out[i] = 0.5 * (M + M.T)
-        return out
+        return out if weights is None else out[0]
 
     def reduced(self, d, w, lu):
         """Figures (Δx, ⟨T²⟩), their design gradients (2 × nd) and adjoints (2 × n_eq) at a

@@ -8,7 +8,10 @@ factors) and exact Hessians (second-order adjoints), exposed to IPOPT as CasADi 
 objective entry (:mod:`codesign.nlp.objectives`) is composed with them symbolically, so any
 function of the figures gets exact derivatives by the chain rule.
 
-Without general constraints (no budget, no stroke rows) IPOPT is given the exact Hessian with
+IPOPT's Hessian of the Lagrangian comes by the chain rule through the figures
+(:func:`codesign.nlp.callbacks.lagrangian_hessian`): one weighted sum Σ c_i ∇²F_i with c = ∂L/∂F,
+one second-order adjoint per evaluation instead of one per figure (0.45 s of a 4.4 s single
+start, measured). Without general constraints (no budget, no stroke rows) it is given with
 its negative curvature flipped (:class:`codesign.nlp.callbacks.Convexified`, the eigenvalue
 modification of Newton's method): the figures are not concave in the design, and IPOPT's own
 remedy, δI added until the KKT matrix has the right inertia, reached δ = 5e4 and damped every
@@ -27,7 +30,7 @@ import numpy as np
 
 from .. import interrupt
 from ..simulate import limit_cycle
-from .callbacks import Figures, convexified_hessian
+from .callbacks import Figures, lagrangian_hessian
 from .cycle import CycleEquations
 
 
@@ -120,17 +123,19 @@ class FeasiblePath:
         return self.cache[key]
 
 
-    def hessian(self, d):
-        """(2, nd, nd) exact Hessians of the figures in scaled d (second-order adjoints)."""
-        key = ("H", np.asarray(d, float).tobytes())
+    def hessian(self, d, weights=None):
+        """(2, nd, nd) exact Hessians of the figures in scaled d (second-order adjoints), or with
+        ``weights`` c (2,) the one sum Σ c_i ∇²F_i (nd, nd), from one evaluation."""
+        key = ("H", np.asarray(d, float).tobytes(),
+               None if weights is None else np.asarray(weights, float).tobytes())
         if key not in self.cache:
             F, g0, lam, w = self.eval(d)
             nd = len(d)
             if w is None:
-                H = np.full((2, nd, nd), np.nan)
+                H = np.full((2, nd, nd) if weights is None else (nd, nd), np.nan)
             else:
                 lu = self.lus[np.asarray(d, float).tobytes()]
-                H = self.eq.reduced_hessian(np.asarray(d, float), w, lu, lam)
+                H = self.eq.reduced_hessian(np.asarray(d, float), w, lu, lam, weights)
             self.cache[key] = H
         return self.cache[key]
 
@@ -147,7 +152,7 @@ def _build(objective, nd: int, ipopt_opts: dict, warm: bool, lin=None):
     constraint."""
     slot = _Slot()
     cb = Figures("cycle_figures", nd, lambda d: slot.red.eval(d),
-                 lambda d: slot.red.hessian(d))
+                 weighted_hessian=lambda d, c: slot.red.hessian(d, c))
     D, P = ca.MX.sym("d", nd), ca.MX.sym("par", 3)
     F = cb(D)
     nlp = {"x": D, "p": P, "f": objective.cost(F, P[:2])}
@@ -159,20 +164,34 @@ def _build(objective, nd: int, ipopt_opts: dict, warm: bool, lin=None):
     # bound_push/bound_frac: IPOPT moves a start within 1e-2 of a bound inside by default — a
     # start with k− = 2.48 of [0, 700] became 7.0, and the solve returned 5.107 cm/cycle from a
     # start worth 5.43; with 1e-6 it starts where it was asked to and reached 5.926 (measured).
+    # bound_relax_factor 0: by default IPOPT relaxes [0, 1] by 1e-8 and ended at k+ = 1 + 9e-9;
+    # clipped back, the design's gradient differed from the one IPOPT converged on by the
+    # Hessian times 1e-8 (4.6e-7, measured), and the joint NLP spent an iteration (its Hessian
+    # and two Jacobians: 1.1 s) repairing it. Unrelaxed, the answer is IPOPT's own iterate and
+    # the joint NLP's KKT test passes at its start, with 0 iterations.
     opts = {"show_eval_warnings": False, "print_time": False,
             "ipopt": {"tol": 1e-9, "acceptable_tol": 1e-7, "max_iter": 200, "print_level": 0,
                       "sb": "yes", "mu_init": 1e-3, "nlp_scaling_method": "none",
-                      "bound_push": 1e-6, "bound_frac": 1e-6, **ipopt_opts}}
+                      "bound_push": 1e-6, "bound_frac": 1e-6, "bound_relax_factor": 0.0,
+                      **ipopt_opts}}
     if warm:
         opts["ipopt"].update({"warm_start_init_point": "yes", "mu_init": 1e-6,
                               "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9})
-    # the convexified Hessian only without general constraints (module docstring): with the
-    # stroke's rows the 20-variable co-design took 370 iterations (138 s) instead of 188 (46 s)
-    conv = None
-    if "g" not in nlp:
-        opts["hess_lag"], conv = convexified_hessian(D, P, nlp["f"])
+    # IPOPT's Hessian of the Lagrangian by the chain rule through the figures, with one
+    # second-order adjoint per evaluation (callbacks.lagrangian_hessian); convexified only
+    # without general constraints (module docstring): with the stroke's rows the 20-variable
+    # co-design took 370 iterations (138 s) instead of 188 (46 s)
+    n_g = nlp["g"].numel() if "g" in nlp else 0
+
+    def lagrangian(Fs, par, sig, lam):           # the stroke's rows are linear in d
+        L = sig * objective.cost(Fs, par[:2])
+        if objective.constrained:
+            L += lam[n_g - 1] * objective.constraint(Fs, par[:2])
+        return L
+    opts["hess_lag"], keep = lagrangian_hessian(cb, D, P, F, lagrangian, n_g,
+                                                convexify="g" not in nlp)
     S = ca.nlpsol("reduced", "ipopt", nlp, opts)
-    return S, slot, (cb, conv)
+    return S, slot, (cb, keep)
 
 
 def run(eq: CycleEquations, red: FeasiblePath, objective, d0, scales, bound, ipopt_opts: dict,
