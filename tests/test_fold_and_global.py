@@ -110,9 +110,9 @@ def test_a_screened_multistart_refines_its_best_distinct_optima(tmp_path):
     # the starts on 200 steps: the problem's own design, then one per refined screen optimum,
     # started at that optimum's design
     assert [s["from"] for s in sol.starts][0] == "start" and len(sol.starts) == 1 + len(refined)
-    for s, r in zip(sol.starts[1:], refined):
-        assert s["from"].startswith(r["from"] + " (from its 100-step optimum)")
-        assert s["start"] == pytest.approx(r["design"], rel=1e-12)
+    for r in refined:                     # (the starts come in the screen's rank order)
+        s = [s for s in sol.starts if s["from"] == r["from"] + " (from its 100-step optimum)"]
+        assert len(s) == 1 and s[0]["start"] == pytest.approx(r["design"], rel=1e-12)
     # a screen optimum left out is no better than the worst refined one, or the same design
     worst = min(r["cycle_displacement_cm"] for r in refined)
     for s in scr:

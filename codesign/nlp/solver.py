@@ -215,18 +215,19 @@ def _screen_steps(options, starts) -> int | None:
     return n
 
 
-def _map(ctx, red, tasks, executor, say, what):
-    """Run start tasks: in this process with ``red`` when serial, else on the executor."""
+def _map(ctx, tasks, executor, say, what):
+    """Run start tasks: in this process when serial, else on the executor. Either way each
+    start runs as :func:`_start_task`, from a fresh FeasiblePath: a start's path depends on the
+    cycles its trial designs are solved from, and sharing one FeasiblePath (its anchors) across
+    serial starts made a serial atlas differ from a parallel one (a seed's answer in its last
+    bits, then a neighbour's optimum by 5e-5: measured)."""
     if not tasks:
         return []
     if isinstance(executor, SerialExecutor):
         out = []
         for i, t in enumerate(tasks):
             say(f"{what} {i + 1}/{len(tasks)} ({t[-1]})")
-            if t[1].steps_per_cycle == ctx.eq.N:
-                out.append(_one_start(ctx, red, t[4], None, t[5]))
-            else:
-                out.append(_start_task(t))
+            out.append(_start_task(t))
         return out
     say(f"{what}: {len(tasks)} on {'the executor' if executor else 'local processes'}")
     with local_executor(executor, tasks=len(tasks)) as ex:
@@ -251,7 +252,7 @@ def _run_starts(ctx, red, starts, red_warm, say, executor, w_init) -> tuple:
             rest = [(r["d"], f"multistart {i + 1} (from its {n_screen}-step optimum)")
                     for i, r in picked] + rest
     tasks = [(ctx.problem, ctx.options, ctx.F0, w_init, ds, label) for ds, label in rest]
-    results.extend(_map(ctx, red, tasks, executor, say, f"starts on {ctx.eq.N} steps"))
+    results.extend(_map(ctx, tasks, executor, say, f"starts on {ctx.eq.N} steps"))
     for i, r in enumerate(results):
         say(f"start {i + 1} ({r['label']}): {r['status']} after {r['iters']} iterations, "
             f"Δx {r['F'][0]:.4f} cm, ⟨T²⟩ {r['F'][1]:.5g} N²·cm²")
@@ -274,7 +275,7 @@ def _screen(ctx, lhs, n_screen, executor, say) -> tuple | None:
         lc.last.trajectory)
     tasks = [(problem, options, ctx.F0, w_c, d, f"multistart {i + 1}")
              for i, d in enumerate(lhs)]
-    screened = _map(ctx, None, tasks, executor, say, f"screening on {n_screen} steps")
+    screened = _map(ctx, tasks, executor, say, f"screening on {n_screen} steps")
     picked: list = []
     for i in sorted(range(len(screened)), key=lambda i: screened[i]["rank"]):
         if len(picked) == options.screen_keep or not np.isfinite(screened[i]["rank"]):
