@@ -312,8 +312,9 @@ def test_convexified_hessian_flips_negative_curvature_only():
 
 def test_fallback_simulates_few_cycles_before_newton(reference):
     """A trial design's fallback tries Newton after PROBE_CYCLES simulated cycles, not only once
-    the simulated cycle repeats (k− 100 → 60: enough), else simulates on until it repeats
-    (100 → 20); either way the cycle it returns is the simulator's limit cycle."""
+    the simulated cycle repeats (k− 100 → 60: enough), else corrects the cycle start by
+    shooting (100 → 20 and → 5: a few cycles where simulating until the cycle repeats takes
+    20 and 40); either way the cycle it returns is the simulator's limit cycle."""
     from codesign.nlp.feasible_path import FeasiblePath
     pr = reference.replace(**{"design.k_minus": 100})
     space = DesignSpace.from_problem(pr, UNIFORM)
@@ -321,7 +322,7 @@ def test_fallback_simulates_few_cycles_before_newton(reference):
     lc = limit_cycle(pr, steps_per_cycle=200, tol=1e-8)
     red = FeasiblePath(eq, eq.guess_from_trajectory(lc.last.trajectory), pr)
     y0 = eq.layout.Y(red.anchors[0][1])[0]
-    for km in (60.0, 20.0):
+    for km in (60.0, 20.0, 5.0):
         before = red.fallback_cycles
         d = space.scaled([km])
         w, lu = red._by_simulation(d, y0)
@@ -331,12 +332,30 @@ def test_fallback_simulates_few_cycles_before_newton(reference):
         used = red.fallback_cycles - before
         if km == 60.0:
             assert used == FeasiblePath.PROBE_CYCLES < settle.cycles
-        else:                                 # the probe's Newton failed: on to the repeat
-            assert FeasiblePath.PROBE_CYCLES < used <= FeasiblePath.PROBE_CYCLES + settle.cycles
+        else:                                 # the probe's Newton failed: shooting
+            assert FeasiblePath.PROBE_CYCLES < used <= (FeasiblePath.PROBE_CYCLES
+                                                        + FeasiblePath.SHOOTING_ITER)
+            assert 3 * used < settle.cycles
         ref = limit_cycle(other, steps_per_cycle=200, tol=1e-10)
         dx, _ = eq.figures(w, eq.residual(w, d)[1], d)
         assert dx == pytest.approx(ref.cycle_displacement_cm, rel=1e-6)
-    assert red.fallbacks == 2
+    assert red.fallbacks == 3
+
+
+def test_newton_gives_up_at_once_on_a_predictor_far_from_the_cycle(reference):
+    """solve_cycle(give_up=r): a start whose residual exceeds r costs one evaluation, no Newton
+    iteration, and returns no factors; below r Newton runs as before."""
+    pr = reference.replace(**{"design.k_minus": 100})
+    space = DesignSpace.from_problem(pr, UNIFORM)
+    eq = CycleEquations(pr, space, 200)
+    lc = limit_cycle(pr, steps_per_cycle=200, tol=1e-8)
+    w0 = eq.guess_from_trajectory(lc.last.trajectory)
+    d = space.scaled([97.0])
+    r0 = np.max(np.abs(eq.residual(w0, d)[0]))
+    w, r, it, lu = eq.solve_cycle(d, w0, give_up=0.5 * r0)
+    assert lu is None and it == 0 and r == r0 and np.array_equal(w, w0)
+    w, r, it, lu = eq.solve_cycle(d, w0, give_up=2 * r0)
+    assert lu is not None and it > 0 and r <= 1e-9
 
 
 def test_an_exception_in_an_evaluation_is_raised_not_taken_for_a_hard_trial(reference,

@@ -369,13 +369,16 @@ class CycleEquations:
         return self.layout.pack(Y, V / self.vscale)
 
     # -- periodic cycle at a fixed design --------------------------------------------------
-    def solve_cycle(self, d, w0, tol: float = 1e-9, max_iter: int = 25):
+    def solve_cycle(self, d, w0, tol: float = 1e-9, max_iter: int = 25, give_up: float = np.inf):
         """Damped Newton on C(w, d) = 0 from w0. Returns (w, ‖C‖_∞, iterations, lu); lu is None
         when the tolerance was not reached (the residual not halved over 4 iterations, or
-        max_iter): the caller falls back to simulation, which is cheaper than a stalled Newton."""
+        max_iter, or above ``give_up`` at w0): the caller falls back to simulation, which is
+        cheaper than a stalled Newton."""
         w = np.array(w0, float)
         C, T, J, _, _ = self.jacobian(w, d)
         r = np.max(np.abs(C))
+        if r > give_up:
+            return w, r, 0, None
         best = [r]
         for it in range(max_iter):
             if r <= tol:

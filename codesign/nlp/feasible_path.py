@@ -38,6 +38,12 @@ class FeasiblePath:
     """Memoised exact cycle solves and adjoint gradients for the feasible-path phase."""
 
     PROBE_CYCLES = 2       # simulated cycles before a fallback's first Newton attempt
+    # Newton from the tangent predictor only when its residual ‖C‖_∞ is at most this (N·cm in
+    # the balance rows, where a predicted cycle that cuts into the fold contact shows). The
+    # 8-variable single start's 55 predictors, measured: of the 24 at or below 10 every one
+    # converged, in at most 6 iterations; of the 31 above, 4 converged (in 9–14) and 27
+    # stalled, 1.2 s in all. Above it the trial goes straight to the fallback.
+    PREDICTOR_GIVE_UP = 10.0
 
     def __init__(self, eq: CycleEquations, w0: np.ndarray, problem, max_fallback_cycles=200,
                  fallback_budget_cycles=3000):
@@ -52,15 +58,15 @@ class FeasiblePath:
 
     def _cycle(self, d):
         """The periodic cycle at d, by Newton from the nearest recent converged cycle moved along
-        its tangent (w + dw/dd Δd, the implicit-function theorem's first-order predictor), then
-        from that cycle itself; None when it does not solve or lies outside the joint NLP's
-        bounds."""
+        its tangent (w + dw/dd Δd, the implicit-function theorem's first-order predictor; not
+        when its residual is above ``PREDICTOR_GIVE_UP``), else by the fallback from that
+        cycle's state; None when it does not solve or lies outside the joint NLP's bounds."""
         eq = self.eq
         recent = [a for a in self.anchors[-8:] if a[0] is not None]
         d_near, w_near, dw = (min(recent, key=lambda a: np.linalg.norm(a[0] - d)) if recent
                               else self.anchors[0])
         w0 = w_near if dw is None else w_near + dw @ (d - d_near)
-        w, _, _, lu = eq.solve_cycle(d, w0)
+        w, _, _, lu = eq.solve_cycle(d, w0, give_up=self.PREDICTOR_GIVE_UP)
         if lu is None:                     # fallback: the simulator's cycles, then Newton
             w, lu = self._by_simulation(d, eq.layout.Y(w_near)[0])
         if lu is None:
@@ -75,10 +81,11 @@ class FeasiblePath:
         """The simulator's cycles from state y0, then Newton on the periodic cycle from the last
         one: the physically reached orbit, where a design has more than one. Newton is tried
         after ``PROBE_CYCLES`` cycles (usually inside its basin by then: 36 fallbacks of the
-        8-variable start simulated 182 cycles instead of 295, measured), else once the
-        simulated cycle repeats (at most ``max_fallback_cycles``, and at most
-        ``fallback_budget_cycles`` over all fallbacks of this start: a trial beyond that budget
-        fails, so a start's cost is bounded)."""
+        8-variable start simulated 182 cycles instead of 295, measured); if it fails, the cycle
+        start is corrected by shooting (:meth:`_shoot`), and if that does not converge the
+        simulation goes on until its cycle repeats (at most ``max_fallback_cycles``, and at
+        most ``fallback_budget_cycles`` over all fallbacks of this start: a trial beyond that
+        budget fails, so a start's cost is bounded)."""
         eq = self.eq
         if self.fallback_budget_cycles - self.fallback_cycles <= 0:
             return None, None             # the cost of a start is bounded: the trial fails
@@ -98,8 +105,56 @@ class FeasiblePath:
             w, _, _, lu = eq.solve_cycle(d, eq.guess_from_trajectory(lc.last.trajectory))
             if lu is not None or lc.converged:
                 return w, lu
+            if cap == self.PROBE_CYCLES:
+                w, lu, n = self._shoot(d, problem, p, lc.last.trajectory)
+                done += n
+                if lu is not None:
+                    return w, lu
             y0 = lc.last.trajectory.y[-1]
         return None, None
+
+    SHOOTING_ITER = 8      # shooting corrections of a fallback before simulating on
+    SHOOTING_TOL = 1e-8    # the cycle-start mismatch [rad] at which Newton takes over
+
+    def _shoot(self, d, problem, p, traj):
+        """Newton on the cycle-start state by shooting, from a simulated cycle (the last N steps
+        of ``traj``) that satisfies every step equation but not periodicity: the cycle NLP's
+        Newton step from it, (∂C/∂w) Δw = −C, has as its initial-state part Δy_0 the shooting
+        correction ((∂q_N/∂q_0) − I) Δq_0 = −(q_N − q_0) (the other rows hold). Only y_0 + Δy_0
+        is kept and one cycle simulated from it, so every iterate is a simulated cycle; the
+        full-space step itself, applied to every state, leaves the basin at the fold contact,
+        where the slowly settling fallbacks are (measured: a mismatch of 5e-2 rad fell to 6e-9
+        in 4 corrections, where plain simulation took 67 cycles to repeat to 1e-6; from 1e-5
+        rad Newton on the cycle still stalled). Newton on the cycle takes over once the
+        mismatch is below ``SHOOTING_TOL`` (it then converges at once). Returns (w, lu, cycles simulated); lu is None when
+        it did not converge (the mismatch grew, a step failed, or ``SHOOTING_ITER`` ran out)."""
+        eq, L = self.eq, self.eq.layout
+        w = eq.guess_from_trajectory(traj)
+        gap = np.max(np.abs(L.Y(w)[-1, 1:] - L.Y(w)[0, 1:]))
+        n = 0
+        for _ in range(self.SHOOTING_ITER):
+            if self.fallback_budget_cycles - self.fallback_cycles <= 0:
+                break
+            C, _, J, _, _ = eq.jacobian(w, d)
+            try:
+                dw = -eq.factor(J).solve(C)
+            except RuntimeError:                 # singular: no shooting step
+                break
+            y0 = L.Y(w)[0] + L.Y(dw)[0]
+            lc = limit_cycle(problem, steps_per_cycle=eq.N, y0=y0, p=p, max_cycles=1, chunk=1)
+            self.fallback_cycles += 1
+            n += 1
+            if not lc.last.success:
+                break
+            w = eq.guess_from_trajectory(lc.last.trajectory)
+            new_gap = np.max(np.abs(L.Y(w)[-1, 1:] - L.Y(w)[0, 1:]))
+            if not new_gap < gap:                 # not contracting: simulate on instead
+                break
+            gap = new_gap
+            if gap <= self.SHOOTING_TOL:
+                w, _, _, lu = eq.solve_cycle(d, w)
+                return w, lu, n
+        return None, None, n
 
     def eval(self, d):
         interrupt.check()
