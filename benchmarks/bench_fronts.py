@@ -41,7 +41,8 @@ def main():
         opts = opts.replace(screen_steps_per_cycle=None)
     cd.solve(pr, opts.replace(ipopt={"max_iter": 1}, multistart=0))       # caches, not timed
     t0 = time.perf_counter()
-    front = cd.pareto_front(pr, opts, args.points, progress=lambda m: print("  [ipopt]", m))
+    front = cd.pareto_front(pr, opts, args.points, progress=lambda m: print(
+        f"  [ipopt {time.perf_counter() - t0:6.1f} s]", m, flush=True))
     t_ip = time.perf_counter() - t0
     ok = [p for p in front.points if p.success and p.verified]
     hv_ip = hypervolume([p.cycle_displacement_cm for p in ok], [p.torque_cost_N2cm2 for p in ok])
