@@ -21,22 +21,21 @@ from .design import FREE_FIELDS
 
 DEFAULT_MULTISTART = 24
 """Measured (benchmarks/bench_multistart.py, 8 free stiffnesses, N = 400, seed 0): 2 of 20 seeded
-single starts reached the best known optimum (6.028 cm/cycle), 10 stopped at 5.107. With p = 0.10
-a multistart of 1 + 24 starts misses the best with probability 0.9^25 = 0.07 (one start: 0.90;
-the 5 % level would take 29). The 20 single starts took 60.7 s on 2 workers (6.0 s per solve,
-two at a time); the version before the convexified Hessian, run just before: 2 of 20 too, in
-135.8 s. (The first version of this measurement: 1 of 20, p = 0.05.) Pooled with the
-unscreened default solve of benchmarks/bench_global.py (1 of 24): 3 of 44, p = 0.07, and a
-miss probability of about 0.17 for 1 + 24 starts (docs/CODESIGN.md)."""
+single starts reached the best known optimum (6.028 cm/cycle), 12 stopped at 5.107 (the same
+2 of 20 in the two rounds before). With p = 0.10 a multistart of 1 + 24 starts misses the best
+with probability 0.9^25 = 0.07 (one start: 0.90; the 5 % level would take 29). On the screen's
+200 steps 4 of 44 starts reached its basin (p = 0.09, a miss probability of 0.10 for 24),
+on 400 steps 2 of 44 (docs/CODESIGN.md). Directly: the default solve with the multistart seeds
+0, 1, 2 and 3 found the best known optimum every time (41.9–88.9 s on 2 cores)."""
 
 DEFAULT_SCREEN_STEPS = 200
 """Steps per cycle of the multistart's screening searches: the further starts' local searches
 run on this coarser grid, and the ``screen_keep`` best distinct optima they reach are refined on
 the solve's own grid (:func:`codesign.solve`). Measured (benchmarks/bench_global.py, 8 free
-stiffnesses, N = 400, one run): 73.4 s against 141.8 s with every start on 400 steps, the same
-answer (6.028 cm/cycle; the screen's best, 5.908 on 200 steps, refines to it). The best known
-basin was reached by 3 of 44 starts on 200 steps and 3 of 44 on 400 (this run's solves and
-bench_multistart.py). On 100 steps the screen's best refines to 5.926 only: not coarser."""
+stiffnesses, N = 400, one run): 38.8 s against 53.2 s with every start on 400 steps; screened
+6.028 cm/cycle (the screen's best, 5.908 on 200 steps, reached by 3 of its 24 starts, refines
+to it), unscreened 5.926 (none of the same 24 starts reached the best basin on 400 steps). On
+100 steps the screen's best refines to 5.926 only: not coarser."""
 
 
 @dataclass(frozen=True)
