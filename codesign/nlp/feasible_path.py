@@ -224,7 +224,9 @@ def _build(objective, nd: int, ipopt_opts: dict, warm: bool, lin=None):
     # Hessian times 1e-8 (4.6e-7, measured), and the joint NLP spent an iteration (its Hessian
     # and two Jacobians: 1.1 s) repairing it. Unrelaxed, the answer is IPOPT's own iterate and
     # the joint NLP's KKT test passes at its start, with 0 iterations.
-    opts = {"show_eval_warnings": False, "print_time": False,
+    # calc_lam_p off: the parameters' multipliers are not used, and CasADi's evaluation of them
+    # after IPOPT warned "Failed to calculate multipliers" where a start ended at a failed trial
+    opts = {"show_eval_warnings": False, "print_time": False, "calc_lam_p": False,
             "ipopt": {"tol": 1e-9, "acceptable_tol": 1e-7, "max_iter": 200, "print_level": 0,
                       "sb": "yes", "mu_init": 1e-3, "nlp_scaling_method": "none",
                       "bound_push": 1e-6, "bound_frac": 1e-6, "bound_relax_factor": 0.0,

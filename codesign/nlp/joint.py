@@ -122,7 +122,9 @@ def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     warm = {k: 1e-9 for k in ("warm_start_bound_push", "warm_start_bound_frac",
                               "warm_start_slack_bound_push", "warm_start_slack_bound_frac",
                               "warm_start_mult_bound_push")}
-    opts = {"print_time": False,
+    # calc_lam_p off: CasADi would evaluate the Lagrangian's gradient once more after IPOPT
+    # (0.14 s of a 0.6 s polish, measured) for the parameters' multipliers, which are not used
+    opts = {"print_time": False, "calc_lam_p": False,
             "ipopt": {"tol": 1e-8, "max_iter": 300, "print_level": 0, "sb": "yes",
                       "mu_init": 1e-6, "warm_start_init_point": "yes", **warm, **ipopt_opts}}
     solver = ca.nlpsol("cycle_nlp", "ipopt", nlp, opts)
