@@ -10,8 +10,8 @@ function of the figures gets exact derivatives by the chain rule.
 
 IPOPT's Hessian of the Lagrangian comes by the chain rule through the figures
 (:func:`codesign.nlp.callbacks.lagrangian_hessian`): one weighted sum Σ c_i ∇²F_i with c = ∂L/∂F,
-one second-order adjoint per evaluation instead of one per figure (0.45 s of a 4.4 s single
-start, measured). Without general constraints (no budget, no stroke rows) it is given with
+one second-order adjoint per evaluation instead of one per figure (the 8-variable single
+start's Hessians: 0.50 s for 31 instead of 0.89 s for 30, measured). Without general constraints (no budget, no stroke rows) it is given with
 its negative curvature flipped (:class:`codesign.nlp.callbacks.Convexified`, the eigenvalue
 modification of Newton's method): the figures are not concave in the design, and IPOPT's own
 remedy, δI added until the KKT matrix has the right inertia, reached δ = 5e4 and damped every
