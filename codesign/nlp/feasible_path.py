@@ -11,9 +11,10 @@ function of the figures gets exact derivatives by the chain rule.
 IPOPT's Hessian of the Lagrangian comes by the chain rule through the figures
 (:func:`codesign.nlp.callbacks.lagrangian_hessian`): one weighted sum Σ c_i ∇²F_i with c = ∂L/∂F,
 one second-order adjoint per evaluation instead of one per figure (the 8-variable single
-start's Hessians: 0.50 s for 31 instead of 0.89 s for 30, measured). Without general constraints (no budget, no stroke rows) it is given with
-its negative curvature flipped (:class:`codesign.nlp.callbacks.Convexified`, the eigenvalue
-modification of Newton's method): the figures are not concave in the design, and IPOPT's own
+start's Hessians: 0.50 s for 31 instead of 0.89 s for 30, measured). Without general
+constraints (no budget, no stroke rows) it is given with its negative curvature flipped
+(:class:`codesign.nlp.callbacks.Convexified`, the eigenvalue modification of Newton's
+method): the figures are not concave in the design, and IPOPT's own
 remedy, δI added until the KKT matrix has the right inertia, reached δ = 5e4 and damped every
 direction by the worst one. With constraints IPOPT's inertia correction stays: the flip would
 change the Newton step along the constraints' tangent space too, where the exact reduced
@@ -126,8 +127,9 @@ class FeasiblePath:
         where the slowly settling fallbacks are (measured: a mismatch of 5e-2 rad fell to 6e-9
         in 4 corrections, where plain simulation took 67 cycles to repeat to 1e-6; from 1e-5
         rad Newton on the cycle still stalled). Newton on the cycle takes over once the
-        mismatch is below ``SHOOTING_TOL`` (it then converges at once). Returns (w, lu, cycles simulated); lu is None when
-        it did not converge (the mismatch grew, a step failed, or ``SHOOTING_ITER`` ran out)."""
+        mismatch is below ``SHOOTING_TOL`` (it then converges at once). Returns (w, lu, cycles
+        simulated); lu is None when it did not converge (the mismatch grew, a step failed, or
+        ``SHOOTING_ITER`` ran out)."""
         eq, L = self.eq, self.eq.layout
         w = eq.guess_from_trajectory(traj)
         gap = np.max(np.abs(L.Y(w)[-1, 1:] - L.Y(w)[0, 1:]))
