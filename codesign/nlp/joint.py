@@ -80,10 +80,11 @@ def joint_key(eq: CycleEquations, problem, objective, ipopt_opts: dict):
 
 
 def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
-    """The joint NLP as an IPOPT solver over MX (construction ~1.5–2.5 s; an SX expansion with the
-    exact Hessian took 12 s), its steps a compiled external (:func:`codesign.compile.external`). Parameters P = (p_fixed, figure scales (2), bound, the stroke φ1 on
-    the grid, the grid's step lengths), so one solver serves every numeric variant of the
-    problem (drag, depth, budget, the stroke's shape)."""
+    """The joint NLP as an IPOPT solver over MX (construction ~1.5–2.5 s; an SX expansion with
+    the exact Hessian took 12 s), its steps a compiled external
+    (:func:`codesign.compile.external`). Parameters P = (p_fixed, figure scales (2), bound, the
+    stroke φ1 on the grid, the grid's step lengths), so one solver serves every numeric variant
+    of the problem (drag, depth, budget, the stroke's shape)."""
     N, ny, nd = eq.N, eq.layout.ny, eq.space.size
     npar = eq.model.layout.size
     lay = JointLayout(ny, N, nd, objective.needs_torque_sum())
