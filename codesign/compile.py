@@ -11,10 +11,6 @@ function computes the same numbers as the interpreted one (same expression graph
 steps whose count is an argument (CasADi's own map writes the count into its C, so each grid
 compiled its own copy; the same bits either way, tested).
 
-:func:`external` compiles a function with its first and second derivatives under the names
-CasADi's ``external`` looks them up by, so that expressions built from it (the joint NLP) get
-compiled derivatives from CasADi itself.
-
 If no compiler is available, or ``CODESIGN_JIT=0``, the interpreter runs behind the same
 interface and a single warning says so: results are the same, only slower.
 
@@ -302,6 +298,7 @@ def _library(fun: ca.Function, source: str | None = None, map_loop: bool = False
     """The shared library of ``fun``'s generated C, or of ``source`` (built and cached on first
     use), or None; with ``map_loop``, also its n-step loop ``<name>_map`` (:func:`native_map`),
     reading ``n_consts`` grid constants."""
+    global _WARNED
     cc = _compiler()
     if cc is None:
         return None
@@ -314,57 +311,23 @@ def _library(fun: ca.Function, source: str | None = None, map_loop: bool = False
             nnz_in=", ".join(str(fun.nnz_in(i)) for i in range(fun.n_in())),
             nnz_out=", ".join(str(fun.nnz_out(i)) for i in range(fun.n_out()))))
         name = f"map_{name}"
-    lib = cache_dir() / f"{name}_{_digest(text.encode())}.so"
-    return lib if lib.exists() else _compile(cc, text, lib, name)
-
-
-def _compile(cc: str, text: str, lib: Path, name: str) -> Path | None:
-    """Compile C ``text`` into the shared library ``lib`` (atomically), or None (warned once)."""
-    global _WARNED
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / f"{name}.c"
         src.write_text(text)
-        _notice_once()
-        lib.parent.mkdir(parents=True, exist_ok=True)
-        part = lib.with_suffix(f".{os.getpid()}.part")
-        proc = subprocess.run([cc, *CFLAGS, str(src), "-o", str(part), "-lm"],
-                              capture_output=True, text=True)
-        if proc.returncode != 0:
-            part.unlink(missing_ok=True)
-            if not _WARNED:
-                warnings.warn(f"codesign: compiling {name} failed ({proc.stderr[-300:]}); "
-                              f"using CasADi's interpreter", RuntimeWarning, stacklevel=3)
-                _WARNED = True
-            return None
-        os.replace(part, lib)                 # atomic: concurrent processes never see half a file
+        code = text.encode()
+        lib = cache_dir() / f"{name}_{_digest(code)}.so"
+        if not lib.exists():
+            _notice_once()
+            lib.parent.mkdir(parents=True, exist_ok=True)
+            part = lib.with_suffix(f".{os.getpid()}.part")
+            proc = subprocess.run([cc, *CFLAGS, str(src), "-o", str(part), "-lm"],
+                                  capture_output=True, text=True)
+            if proc.returncode != 0:
+                part.unlink(missing_ok=True)
+                if not _WARNED:
+                    warnings.warn(f"codesign: compiling {name} failed ({proc.stderr[-300:]}); "
+                                  f"using CasADi's interpreter", RuntimeWarning, stacklevel=2)
+                    _WARNED = True
+                return None
+            os.replace(part, lib)             # atomic: concurrent processes never see half a file
     return lib
-
-
-def external(fun: ca.Function, order: int = 2) -> ca.Function:
-    """``fun`` as a CasADi ``external`` from one compiled library that also holds its
-    Jacobian and, for ``order`` 2, the Jacobian's Jacobian, under the names CasADi looks
-    derivatives up by (``jac_<name>``, ``jac_jac_<name>``). An expression built from it — the
-    joint NLP maps it over the steps — then has its IPOPT derivatives (the constraint Jacobian,
-    the Lagrangian's Hessian) evaluated by compiled code instead of CasADi's virtual machine:
-    the same expression graphs, the same numbers (tested); the joint NLP's polish took 0.03
-    instead of 0.40 s with no iteration and 0.15 instead of 1.45 s with one (measured).
-
-    The library is named by ``fun``'s own C (its derivatives' C follows from it and CasADi's
-    version): 4.9 MB of C for the reference model's step, compiled once per model structure
-    (10–20 s) and cached. Without a compiler, with ``CODESIGN_JIT=0`` or ``CODESIGN_NATIVE=0``
-    (the benchmarks' first-version baseline) ``fun`` itself is returned."""
-    cc = _compiler()
-    if cc is None or os.environ.get("CODESIGN_NATIVE", "1") in ("0", "false", "no"):
-        return fun
-    name = fun.name()
-    lib = cache_dir() / f"ext{order}_{name}_{_digest(_c_source(fun).encode())}.so"
-    if not lib.exists():
-        funs = [fun]
-        for _ in range(order):
-            funs.append(funs[-1].jacobian())
-        cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-        for f in funs:
-            cg.add(f)
-        if _compile(cc, cg.dump(), lib, f"ext{order}_{name}") is None:
-            return fun
-    return ca.external(name, str(lib))

@@ -127,42 +127,6 @@ def test_lagrangian_hessian_is_the_chain_rule_through_the_figures():
     assert np.abs(want).max() > 0.1
 
 
-def test_the_joint_nlp_on_the_compiled_external_has_the_interpreters_numbers(reference,
-                                                                              monkeypatch):
-    """compile.external: the step with its Jacobian and the Jacobian's Jacobian compiled under
-    CasADi's names; the joint NLP built from it has IPOPT's constraints, their Jacobian and the
-    Lagrangian's Hessian evaluated in C, with the numbers of the joint NLP built on the SX step
-    (CasADi's virtual machine), here with a budget row (the running sum) as well."""
-    from codesign import compile as cc
-    from codesign.nlp import joint, objectives
-    if cc._compiler() is None:
-        pytest.skip("no C compiler")
-    pr = reference.replace(**{"design.k_minus": [100, 60, 40, 20]})
-    space = DesignSpace.from_problem(pr, SolveOptions(multistart=0, free=("design.k_minus",)))
-    eq = CycleEquations(pr, space, 100)
-    assert cc.external(eq.step).name() == eq.step.name() and cc.external(eq.step).is_a("External")
-    obj = objectives.get("max_displacement_within_budget")
-    built = joint.build_joint(eq, obj, {})
-    monkeypatch.setattr(joint, "external", lambda f: f)
-    plain = joint.build_joint(eq, obj, {})
-    rng = np.random.default_rng(3)
-    lc = limit_cycle(pr, steps_per_cycle=100, tol=1e-8)
-    n = built.layout.size
-    x = np.zeros(n)
-    x[:eq.layout.size] = eq.guess_from_trajectory(lc.last.trajectory)
-    x += 1e-3 * rng.standard_normal(n)
-    par = np.r_[space.p_fixed, 0.25, 1e-4, 0.9, eq.phi0, eq.h0]
-    lam = rng.standard_normal(built.lbg.size)
-    for name, args in (("nlp_g", (x, par)), ("nlp_jac_g", (x, par)),
-                       ("nlp_hess_l", (x, par, 0.7, lam))):
-        a, b = (f.get_function(name)(*args) for f in (built.solver, plain.solver))
-        a, b = ([np.array(v) for v in (r if isinstance(r, (tuple, list)) else [r])]
-                for r in (a, b))
-        for u, v in zip(a, b):
-            assert u.shape == v.shape and np.abs(v).max() > 0
-            assert np.allclose(u, v, rtol=1e-12, atol=1e-12 * np.abs(v).max()), name
-
-
 def test_uniform_optimum_agrees_with_fine_simulation_sweep(reference):
     uniform = reference
     sol = solve(reference, UNIFORM)

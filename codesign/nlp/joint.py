@@ -28,7 +28,6 @@ import casadi as ca
 import numpy as np
 
 from .. import interrupt
-from ..compile import external
 from ..model.assembly import structure_key
 from .cycle import CycleEquations
 
@@ -81,10 +80,9 @@ def joint_key(eq: CycleEquations, problem, objective, ipopt_opts: dict):
 
 def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     """The joint NLP as an IPOPT solver over MX (construction ~1.5–2.5 s; an SX expansion with
-    the exact Hessian took 12 s), its steps a compiled external
-    (:func:`codesign.compile.external`). Parameters P = (p_fixed, figure scales (2), bound, the
-    stroke φ1 on the grid, the grid's step lengths), so one solver serves every numeric variant
-    of the problem (drag, depth, budget, the stroke's shape)."""
+    the exact Hessian took 12 s). Parameters P = (p_fixed, figure scales (2), bound, the stroke
+    φ1 on the grid, the grid's step lengths), so one solver serves every numeric variant of the
+    problem (drag, depth, budget, the stroke's shape)."""
     N, ny, nd = eq.N, eq.layout.ny, eq.space.size
     npar = eq.model.layout.size
     lay = JointLayout(ny, N, nd, objective.needs_torque_sum())
@@ -101,11 +99,8 @@ def build_joint(eq: CycleEquations, objective, ipopt_opts: dict) -> JointNLP:
     B, Bh = eq.stroke_B, eq.steps_B           # the stroke's and the grid's (affine) maps
     PHI = phi0 + (ca.mtimes(ca.DM(B), D) if B.any() else 0)
     H = h0 + (ca.mtimes(ca.DM(Bh), D) if Bh.any() else 0)
-    # the step as a compiled external with its derivatives (compile.external): IPOPT's
-    # Jacobian and Hessian of the mapped steps call C instead of CasADi's virtual machine
-    step = external(eq.step)
-    G, T = step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N), PHI[1:].T,
-                       ((PHI[1:] - PHI[:-1]) / H).T, H.T)
+    G, T = eq.step.map(N)(Y[:, :-1], Y[:, 1:], Vs, ca.repmat(P, 1, N), PHI[1:].T,
+                          ((PHI[1:] - PHI[:-1]) / H).T, H.T)
     rows = [ca.vertcat(Y[0, 0], ca.vec(G), Y[1:, N] - Y[1:, 0])]
     if lay.running_sum:                       # ⟨T²⟩ = Σ (h_k/T) T_k² (the mean: uniform grid)
         S = lay.get(X, "S")
