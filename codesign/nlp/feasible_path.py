@@ -180,19 +180,17 @@ class FeasiblePath:
         return self.cache[key]
 
 
-    def hessian(self, d, weights=None):
-        """(2, nd, nd) exact Hessians of the figures in scaled d (second-order adjoints), or with
-        ``weights`` c (2,) the one sum Σ c_i ∇²F_i (nd, nd), from one evaluation."""
-        key = ("H", np.asarray(d, float).tobytes(),
-               None if weights is None else np.asarray(weights, float).tobytes())
+    def hessian(self, d, weights):
+        """Σ c_i ∇²F_i (nd, nd) of the figures in scaled d for weights c (2,): the exact
+        Hessians' one combination IPOPT needs, from one second-order adjoint."""
+        d = np.asarray(d, float)
+        key = ("H", d.tobytes(), np.asarray(weights, float).tobytes())
         if key not in self.cache:
             F, g0, lam, w = self.eval(d)
-            nd = len(d)
             if w is None:
-                H = np.full((2, nd, nd) if weights is None else (nd, nd), np.nan)
+                H = np.full((len(d), len(d)), np.nan)
             else:
-                lu = self.lus[np.asarray(d, float).tobytes()]
-                H = self.eq.reduced_hessian(np.asarray(d, float), w, lu, lam, weights)
+                H = self.eq.reduced_hessian(d, w, self.lus[d.tobytes()], lam, weights)
             self.cache[key] = H
         return self.cache[key]
 
