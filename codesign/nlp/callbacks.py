@@ -132,25 +132,33 @@ class _Hessian(ca.Callback):
         return [H.transpose(1, 0, 2).reshape(2 * n, n), ca.DM(2 * n, 2)]
 
 
-class WeightedHessian(ca.Callback):
-    """(x, c) ↦ Σ_i c_i ∇²F_i(x) (n × n) from ``fig.weighted_hessian``; never differentiated."""
+class _Dense(ca.Callback):
+    """A never-differentiated callback with dense inputs and outputs of the given shapes."""
 
-    def __init__(self, fig: Figures, name: str):
+    def __init__(self, name: str, ins: list, outs: list):
         ca.Callback.__init__(self)
-        self.fig = fig
+        self._ins, self._outs = ins, outs
         self.construct(name, {"enable_fd": False})
 
     def get_n_in(self):
-        return 2
+        return len(self._ins)
 
     def get_n_out(self):
-        return 1
+        return len(self._outs)
 
     def get_sparsity_in(self, i):
-        return ca.Sparsity.dense(self.fig.n, 1) if i == 0 else ca.Sparsity.dense(2, 1)
+        return ca.Sparsity.dense(*self._ins[i])
 
     def get_sparsity_out(self, i):
-        return ca.Sparsity.dense(self.fig.n, self.fig.n)
+        return ca.Sparsity.dense(*self._outs[i])
+
+
+class WeightedHessian(_Dense):
+    """(x, c) ↦ Σ_i c_i ∇²F_i(x) (n × n) from ``fig.weighted_hessian``; never differentiated."""
+
+    def __init__(self, fig: Figures, name: str):
+        self.fig = fig
+        super().__init__(name, [(fig.n, 1), (2, 1)], [(fig.n, fig.n)])
 
     def eval(self, arg):
         H = self.fig.guard(self.fig.weighted_hessian, arg[0].full().ravel(),
@@ -182,7 +190,7 @@ def lagrangian_hessian(fig: Figures, x: ca.MX, p: ca.MX, F: ca.MX, lagrangian, n
     return fun, (wh, conv, weights)
 
 
-class Convexified(ca.Callback):
+class Convexified(_Dense):
     """H ↦ H when H (n × n, symmetric) is positive definite, else V |Λ| Vᵀ (H = V Λ Vᵀ): the
     eigenvalue modification of Newton's method for nonconvex problems (Greenstadt 1967; Nocedal
     & Wright, *Numerical Optimization*, 2nd ed., §3.4). IPOPT's own remedy for an indefinite
@@ -192,21 +200,8 @@ class Convexified(ca.Callback):
     stays. Never differentiated."""
 
     def __init__(self, name: str, n: int):
-        ca.Callback.__init__(self)
         self.n = n
-        self.construct(name, {"enable_fd": False})
-
-    def get_n_in(self):
-        return 1
-
-    def get_n_out(self):
-        return 1
-
-    def get_sparsity_in(self, i):
-        return ca.Sparsity.dense(self.n, self.n)
-
-    def get_sparsity_out(self, i):
-        return ca.Sparsity.dense(self.n, self.n)
+        super().__init__(name, [(n, n)], [(n, n)])
 
     def eval(self, arg):
         H = arg[0].full()
