@@ -9,7 +9,8 @@ information comes from the retries below) as
     max Δx  subject to  ⟨T²⟩ ≤ ε,
 
 from the highest budget down, each warm-started from its neighbour's solution (design, cycle and
-multipliers); a point whose warm solve fails is retried cold from the problem's own design. A
+multipliers; the nearest one IPOPT converged at, verified or not); a point whose warm solve does
+not converge is retried cold from the problem's own design. A
 point whose budget is slack (⟨T²⟩ below it: a local optimum, a hole in the front) is solved again
 from its neighbours' designs on both sides and from the ends' multistart optima; the better
 answer stays, and each point says which start won. Exact repeats are dropped.
@@ -30,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .nlp import SolveOptions, solve
+from .nlp.solver import SUCCESS
 from .problem import Problem, ProblemError
 from .results import provenance
 
@@ -116,6 +118,15 @@ def _point(sol, kind, budget, warm, t0, start=None) -> ParetoPoint:
                        sol.cycle_displacement_cm, sol.torque_cost_N2cm2, sol.design,
                        sol.design_full, sol.iterations["total"], time.perf_counter() - t0,
                        sol.message, start=start or ("warm" if warm else won or "cold"))
+
+
+def _converged(sol) -> bool:
+    """Whether IPOPT converged (verified or not): its cycle and multipliers are a KKT point of
+    the NLP, so they warm-start the next budget. Verification is a claim about the physical
+    motion (the cycle reached from rest, at half the time step), and a cold start does not
+    change it: in the measured fronts, no cold retry of a converged but unverified warm solve
+    was ever verified (docs/CODESIGN.md)."""
+    return sol.status in SUCCESS
 
 
 SLACK_RTOL = 1e-4     # a budget point with ⟨T²⟩ below (1 − this) × budget is a local optimum
@@ -233,22 +244,21 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
     # the budgets span the two ends; an unverified low end still bounds the range (it is flagged)
     if top.success and np.isfinite(low.torque_cost_N2cm2) and points > 2:
         budgets = np.linspace(top.torque_cost_N2cm2, low.torque_cost_N2cm2, points)[1:-1]
-        prev = top
+        prev = top if _converged(top) else None
         for i, b in enumerate(budgets):
             t0 = time.perf_counter()
-            used_warm = warm and prev is not None and prev.success
+            used_warm = warm and prev is not None
             sol = run("max_displacement_within_budget", float(b),
                       prev.warm_start if used_warm else None, single=True)
-            if used_warm and not sol.success:
-                say(f"  budget {b:.5g}: warm solve {sol.status}, verified={sol.verified}; "
-                    f"retrying cold")
+            if used_warm and not _converged(sol):
+                say(f"  budget {b:.5g}: warm solve {sol.status}; retrying cold")
                 sol, used_warm = run("max_displacement_within_budget", float(b),
                                      single=True), False
             out.append(_point(sol, "budget", float(b), used_warm, t0))
             say(f"point {i + 2}/{points}: ⟨T²⟩ ≤ {b:.5g}: Δx {sol.cycle_displacement_cm:.4f} cm, "
                 f"⟨T²⟩ {sol.torque_cost_N2cm2:.5g} ({sol.status}, verified={sol.verified}, "
                 f"{'warm' if used_warm else 'cold'}, {sol.iterations['total']} it)")
-            prev = sol if sol.success else prev
+            prev = sol if _converged(sol) else prev
     out.append(low_point)
     out = _fill_holes(run, out, [o["design"] for o in top.optima + low.optima], say)
     out, dropped = _without_duplicates(out)

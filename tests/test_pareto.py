@@ -1,4 +1,6 @@
 """Pareto fronts: the non-dominated filter against brute force; a small front is monotone."""
+import types
+
 import numpy as np
 import pytest
 
@@ -135,3 +137,39 @@ def test_a_point_a_neighbour_dominates_is_retried():
                            {"k_minus": 1.0}, {}, 1, 0.1, "")
     out = [pt(3.0, 6000, 6000), pt(3.5, 5000, 5000)]      # more budget, less Δx: a hole
     assert _dominated_by_neighbour(out, 0) and not _dominated_by_neighbour(out, 1)
+
+
+def test_the_chain_warm_starts_from_converged_points_and_retries_only_unconverged(monkeypatch):
+    """A budget point IPOPT converged at but re-simulation did not verify is kept as it is (a
+    cold start does not change which cycle is reached from rest) and warm-starts the next budget;
+    a warm solve that does not converge is retried cold."""
+    from codesign import pareto
+
+    def fake(dx, t2, status="Solve_Succeeded", verified=True, tag=""):
+        return type("Sol", (), dict(
+            success=status == "Solve_Succeeded" and verified, status=status, verified=verified,
+            message="", cycle_displacement_cm=dx, torque_cost_N2cm2=t2,
+            design={"k_minus": dx}, design_full={}, iterations={"total": 1}, starts=(),
+            optima=(), warm_start=f"ws:{tag}"))()
+    answers = {(None, None): fake(4.0, 5000, tag="top"),
+               ("min", None): fake(0.1, 1000, verified=False, tag="low"),
+               (4000.0, "ws:top"): fake(3.0, 4000, verified=False, tag="b1"),
+               (3000.0, "ws:b1"): fake(2.0, 3000, status="Maximum_Iterations_Exceeded", tag="x"),
+               (3000.0, None): fake(2.1, 3000, tag="b2cold"),
+               (2000.0, "ws:b2cold"): fake(1.5, 2000, tag="b3")}
+    calls = []
+
+    def solve(problem, opts, warm_start=None, starts=(), **kw):
+        key = ("min" if opts.objective == "min_torque_cost" else opts.torque_budget_N2cm2,
+               warm_start)
+        calls.append(key)
+        return answers[key]
+    monkeypatch.setattr(pareto, "solve", solve)
+    monkeypatch.setattr(pareto, "reference_points", lambda *a: [])
+    front = pareto.pareto_front(types.SimpleNamespace(name="fake"),
+                                SolveOptions(free=("design.k_minus",)), 5)
+    assert calls == [(None, None), ("min", None), (4000.0, "ws:top"), (3000.0, "ws:b1"),
+                     (3000.0, None), (2000.0, "ws:b2cold")]
+    budget = [p for p in front.points if p.kind == "budget"]
+    assert [(p.cycle_displacement_cm, p.warm, p.verified) for p in budget] == [
+        (3.0, True, False), (2.1, False, True), (1.5, True, True)]
