@@ -8,12 +8,9 @@ information comes from the retries below) as
 
     max Δx  subject to  ⟨T²⟩ ≤ ε,
 
-in two chains that run at once (the lower on a worker of the executor, the upper in this
-process): the upper half of the budgets from the max-Δx end down, the lower half from its
-lowest budget up, that first point cold. Each point is warm-started from its chain's previous
-one (design, cycle and multipliers; the nearest one IPOPT converged at, verified or not); a
-point whose warm solve does not converge is retried cold from the problem's own design. Each
-chain is a pure function of its inputs, so the front is the same whichever executor ran it. A
+from the highest budget down, each warm-started from its neighbour's solution (design, cycle and
+multipliers; the nearest one IPOPT converged at, verified or not); a point whose warm solve does
+not converge is retried cold from the problem's own design. A
 point whose budget is slack (⟨T²⟩ below it: a local optimum, a hole in the front) is solved again
 from its neighbours' designs on both sides and from the ends' multistart optima; the better
 answer stays, and each point says which start won. Exact repeats are dropped.
@@ -33,7 +30,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .executor import SerialExecutor, local_executor, wait_first
 from .nlp import SolveOptions, solve
 from .nlp.solver import SUCCESS
 from .problem import Problem, ProblemError
@@ -213,47 +209,11 @@ def front_rows(front: ParetoFront):
     return header, rows
 
 
-def _chain(problem, options, budgets, labels, start, warm: bool, cache=None, executor=None,
-           say=None) -> tuple[list, list]:
-    """The budget points ``budgets``, solved in the order given, each warm-started from the
-    previous one IPOPT converged at (the first from ``start``, a WarmStart, or cold when None);
-    a warm solve that does not converge is retried cold. A module-level function with picklable
-    arguments, so that a worker runs one chain while the caller runs the other. Returns the
-    points (in the given order) and their progress lines (each also passed to ``say``)."""
-    executor = executor or SerialExecutor()
-    lines: list = []
-
-    def tell(msg):
-        lines.append(msg)
-        if say is not None:
-            say(msg)
-
-    def run(b, warm_start):
-        opts = options.replace(objective="max_displacement_within_budget",
-                               torque_budget_N2cm2=b, min_displacement_cm=None, multistart=0)
-        return solve(problem, opts, warm_start=warm_start, cache=cache, executor=executor)
-
-    out, prev = [], start
-    for b, label in zip(budgets, labels):
-        t0 = time.perf_counter()
-        used_warm = warm and prev is not None
-        sol = run(b, prev if used_warm else None)
-        if used_warm and not _converged(sol):
-            tell(f"  budget {b:.5g}: warm solve {sol.status}; retrying cold")
-            sol, used_warm = run(b, None), False
-        out.append(_point(sol, "budget", b, used_warm, t0))
-        tell(f"{label}: ⟨T²⟩ ≤ {b:.5g}: Δx {sol.cycle_displacement_cm:.4f} cm, "
-             f"⟨T²⟩ {sol.torque_cost_N2cm2:.5g} ({sol.status}, verified={sol.verified}, "
-             f"{'warm' if used_warm else 'cold'}, {sol.iterations['total']} it)")
-        prev = sol.warm_start if _converged(sol) else prev
-    return out, lines
-
-
 def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, warm: bool = True,
                  progress=None, cache=None, executor=None) -> ParetoFront:
     """ε-constraint front of ``problem`` over ``options.free`` with ``points`` points.
-    ``executor`` runs the multistart of the max-Δx end, the lower chain of budget points and the
-    hole retries' starts (default: local processes); the upper chain runs in this process."""
+    ``executor`` runs the multistart of the max-Δx end (default: local processes); the other
+    points are a warm-started chain, one after another."""
     if points < 2:
         raise ValueError("points: must be >= 2 (the two ends of the front)")
     say = progress or (lambda msg: None)
@@ -283,23 +243,22 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
     low_point = _point(low, "min_torque_cost", None, False, t0)
     # the budgets span the two ends; an unverified low end still bounds the range (it is flagged)
     if top.success and np.isfinite(low.torque_cost_N2cm2) and points > 2:
-        budgets = [float(b) for b in
-                   np.linspace(top.torque_cost_N2cm2, low.torque_cost_N2cm2, points)[1:-1]]
-        m = (len(budgets) + 1) // 2
-        labels = [f"point {i + 2}/{points}" for i in range(len(budgets))]
-        with local_executor(executor, tasks=2) as ex:
-            # the lower half on a worker, from its lowest budget up (its first point cold) ...
-            lower = ex.submit(_chain, problem, options, budgets[m:][::-1], labels[m:][::-1],
-                              None, warm)
-            # ... while this process solves the upper half from the max-Δx end down
-            upper, _ = _chain(problem, options, budgets[:m], labels[:m],
-                              top.warm_start if _converged(top) else None, warm, cache,
-                              executor, say)
-            wait_first([lower])
-            below, lines = lower.result()
-        for line in lines:
-            say(line)
-        out += upper + below[::-1]
+        budgets = np.linspace(top.torque_cost_N2cm2, low.torque_cost_N2cm2, points)[1:-1]
+        prev = top if _converged(top) else None
+        for i, b in enumerate(budgets):
+            t0 = time.perf_counter()
+            used_warm = warm and prev is not None
+            sol = run("max_displacement_within_budget", float(b),
+                      prev.warm_start if used_warm else None, single=True)
+            if used_warm and not _converged(sol):
+                say(f"  budget {b:.5g}: warm solve {sol.status}; retrying cold")
+                sol, used_warm = run("max_displacement_within_budget", float(b),
+                                     single=True), False
+            out.append(_point(sol, "budget", float(b), used_warm, t0))
+            say(f"point {i + 2}/{points}: ⟨T²⟩ ≤ {b:.5g}: Δx {sol.cycle_displacement_cm:.4f} cm, "
+                f"⟨T²⟩ {sol.torque_cost_N2cm2:.5g} ({sol.status}, verified={sol.verified}, "
+                f"{'warm' if used_warm else 'cold'}, {sol.iterations['total']} it)")
+            prev = sol if _converged(sol) else prev
     out.append(low_point)
     out = _fill_holes(run, out, [o["design"] for o in top.optima + low.optima], say)
     out, dropped = _without_duplicates(out)

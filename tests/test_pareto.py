@@ -139,14 +139,11 @@ def test_a_point_a_neighbour_dominates_is_retried():
     assert _dominated_by_neighbour(out, 0) and not _dominated_by_neighbour(out, 1)
 
 
-def test_the_chains_warm_start_from_converged_points_and_retry_only_unconverged(monkeypatch):
-    """The budgets are two chains: the upper half from the max-Δx end down, the lower half from
-    its lowest budget up, starting cold (on a worker; here a SerialExecutor, which runs it
-    first). A budget point IPOPT converged at but re-simulation did not verify is kept as it is
-    (a cold start does not change which cycle is reached from rest) and warm-starts the next
-    budget of its chain; a warm solve that does not converge is retried cold."""
+def test_the_chain_warm_starts_from_converged_points_and_retries_only_unconverged(monkeypatch):
+    """A budget point IPOPT converged at but re-simulation did not verify is kept as it is (a
+    cold start does not change which cycle is reached from rest) and warm-starts the next budget;
+    a warm solve that does not converge is retried cold."""
     from codesign import pareto
-    from codesign.executor import SerialExecutor
 
     def fake(dx, t2, status="Solve_Succeeded", verified=True, tag=""):
         return type("Sol", (), dict(
@@ -156,11 +153,10 @@ def test_the_chains_warm_start_from_converged_points_and_retry_only_unconverged(
             optima=(), warm_start=f"ws:{tag}"))()
     answers = {(None, None): fake(4.0, 5000, tag="top"),
                ("min", None): fake(0.1, 1000, verified=False, tag="low"),
-               (4200.0, "ws:top"): fake(3.0, 4200, verified=False, tag="b1"),
-               (3400.0, "ws:b1"): fake(2.0, 3400, status="Maximum_Iterations_Exceeded"),
-               (3400.0, None): fake(2.1, 3400, tag="b2"),
-               (1800.0, None): fake(1.2, 1800, verified=False, tag="c1"),
-               (2600.0, "ws:c1"): fake(1.8, 2600, tag="c2")}
+               (4000.0, "ws:top"): fake(3.0, 4000, verified=False, tag="b1"),
+               (3000.0, "ws:b1"): fake(2.0, 3000, status="Maximum_Iterations_Exceeded", tag="x"),
+               (3000.0, None): fake(2.1, 3000, tag="b2cold"),
+               (2000.0, "ws:b2cold"): fake(1.5, 2000, tag="b3")}
     calls = []
 
     def solve(problem, opts, warm_start=None, starts=(), **kw):
@@ -171,11 +167,9 @@ def test_the_chains_warm_start_from_converged_points_and_retry_only_unconverged(
     monkeypatch.setattr(pareto, "solve", solve)
     monkeypatch.setattr(pareto, "reference_points", lambda *a: [])
     front = pareto.pareto_front(types.SimpleNamespace(name="fake"),
-                                SolveOptions(free=("design.k_minus",)), 6,
-                                executor=SerialExecutor())
-    assert calls == [(None, None), ("min", None), (1800.0, None), (2600.0, "ws:c1"),
-                     (4200.0, "ws:top"), (3400.0, "ws:b1"), (3400.0, None)]
+                                SolveOptions(free=("design.k_minus",)), 5)
+    assert calls == [(None, None), ("min", None), (4000.0, "ws:top"), (3000.0, "ws:b1"),
+                     (3000.0, None), (2000.0, "ws:b2cold")]
     budget = [p for p in front.points if p.kind == "budget"]
-    assert [(p.budget_N2cm2, p.cycle_displacement_cm, p.warm, p.verified) for p in budget] == [
-        (4200.0, 3.0, True, False), (3400.0, 2.1, False, True), (2600.0, 1.8, True, True),
-        (1800.0, 1.2, False, False)]
+    assert [(p.cycle_displacement_cm, p.warm, p.verified) for p in budget] == [
+        (3.0, True, False), (2.1, False, True), (1.5, True, True)]
