@@ -172,7 +172,8 @@ def _fill_pass(run, out: list, end_optima: list, say, tried: set) -> list:
         t0 = time.perf_counter()
         sol = run("max_displacement_within_budget", p.budget_N2cm2, None, starts)
         say(f"  budget {p.budget_N2cm2:.5g} left a hole (⟨T²⟩ {p.torque_cost_N2cm2:.5g}): retried "
-            f"from {len(starts)} designs → Δx {sol.cycle_displacement_cm:.4f} cm "
+            f"from {len(starts)} designs ({len(sol.starts)} distinct starts with the problem's "
+            f"own) → Δx {sol.cycle_displacement_cm:.4f} cm "
             f"({sol.status}, verified={sol.verified})")
         if sol.success and sol.verified and sol.cycle_displacement_cm > p.cycle_displacement_cm:
             won = next((s["from"] for s in sol.starts if s.get("won")), "start")

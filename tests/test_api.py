@@ -180,3 +180,16 @@ def test_examples_run(tmp_path, script, args):
         assert int(rows[1][2]) < int(rows[1][1])        # warm takes fewer iterations than cold
     if script == "pareto_front.py":
         assert (tmp_path / "out" / "overlay.png").stat().st_size > 10000
+
+
+def test_a_given_start_that_repeats_an_earlier_one_is_run_once(reference):
+    """A hole retry passes a neighbour's design and the end's optima, which may be the same
+    design: a repeat of an earlier start (here the problem's own design) is not run twice."""
+    msgs = []
+    sol = cd.solve(reference, UNIFORM, starts=[{"k_minus": 100.0}, {"k_minus": 60.0},
+                                               {"k_minus": 60.0 + 1e-4}],
+                   progress=msgs.append, executor=SerialExecutor())
+    assert [s["from"] for s in sol.starts] == ["start", "given", "given"]
+    assert np.allclose([s["start"]["k_minus"] for s in sol.starts], [100.0, 60.0, 60.0 + 1e-4],
+                       rtol=0, atol=1e-9)
+    assert msgs.count("a given start repeats an earlier start: not run twice") == 1
