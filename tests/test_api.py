@@ -184,12 +184,13 @@ def test_examples_run(tmp_path, script, args):
 
 def test_a_given_start_that_repeats_an_earlier_one_is_run_once(reference):
     """A hole retry passes a neighbour's design and the end's optima, which may be the same
-    design: a repeat of an earlier start (here the problem's own design) is not run twice."""
+    design: a repeat of an earlier given start is not run twice. The problem's own design is
+    started otherwise (from its straight-start limit cycle), so a given start equal to it runs."""
     msgs = []
     sol = cd.solve(reference, UNIFORM, starts=[{"k_minus": 100.0}, {"k_minus": 60.0},
-                                               {"k_minus": 60.0 + 1e-4}],
+                                               {"k_minus": 60.0}, {"k_minus": 60.0 + 1e-4}],
                    progress=msgs.append, executor=SerialExecutor())
-    assert [s["from"] for s in sol.starts] == ["start", "given", "given"]
-    assert np.allclose([s["start"]["k_minus"] for s in sol.starts], [100.0, 60.0, 60.0 + 1e-4],
-                       rtol=0, atol=1e-9)
-    assert msgs.count("a given start repeats an earlier start: not run twice") == 1
+    assert [s["from"] for s in sol.starts] == ["start", "given", "given", "given"]
+    assert np.allclose([s["start"]["k_minus"] for s in sol.starts],
+                       [100.0, 100.0, 60.0, 60.0 + 1e-4], rtol=0, atol=1e-9)
+    assert msgs.count("a given start repeats an earlier given start: not run twice") == 1

@@ -43,7 +43,8 @@ from .result import CycleSolution, WarmStart
 from .verify import verify
 
 SUCCESS = ("Solve_Succeeded",)
-SAME_START_TOL = 1e-9   # a given start this close (scaled, max norm) to an earlier one is a repeat
+SAME_START_TOL = 1e-9   # a given start this close (scaled, max norm) to an earlier given one
+#                        repeats it (the same run: the problem's own or a warm start is run otherwise)
 VIOL_TOL = 1e-6      # scaled constraint violation treated as none (the joint NLP's tol is 1e-8)
 
 
@@ -53,7 +54,7 @@ def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart
 
     The problem's own design is the first start; ``options.multistart`` seeded Latin-hypercube
     designs follow, then ``starts`` (designs as ``{name: value}`` in field units, e.g. another
-    solution's ``design``; one that repeats an earlier start is not run twice). The best start's optimum is polished by the joint NLP. A solve never
+    solution's ``design``; one that repeats an earlier given start is not run twice). The best start's optimum is polished by the joint NLP. A solve never
     passes off a design worse than one it has evaluated (a start, or another start's optimum):
     if the polished design is worse than the best seen by more than 1e-7 of the scaled
     objective (the joint NLP's tolerance is 1e-8), ``success`` is False and the status
@@ -83,8 +84,9 @@ def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart
     w_init, d_user, F0, red_warm, all_starts = init
     for st in starts:
         d = np.clip(space.scaled([st[n] for n in space.names]), 0, 1)
-        if any(np.max(np.abs(d - e)) <= SAME_START_TOL for e, _ in all_starts):
-            say("a given start repeats an earlier start: not run twice")
+        if any(np.max(np.abs(d - e)) <= SAME_START_TOL for e, lab in all_starts
+               if lab == "given"):
+            say("a given start repeats an earlier given start: not run twice")
             continue
         all_starts.append((d, "given"))
     red = feasible_path.FeasiblePath(eq, w_init, problem)
