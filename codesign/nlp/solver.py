@@ -43,8 +43,9 @@ from .result import CycleSolution, WarmStart
 from .verify import verify
 
 SUCCESS = ("Solve_Succeeded",)
-SAME_START_TOL = 1e-9   # a given start this close (scaled, max norm) to an earlier given one
-#                        repeats it (the same run: the problem's own or a warm start is run otherwise)
+# a given start this close (scaled, max norm) to an earlier given one repeats it (the same run;
+# the problem's own design and a warm start are started otherwise, so they never count)
+SAME_START_TOL = 1e-9
 VIOL_TOL = 1e-6      # scaled constraint violation treated as none (the joint NLP's tol is 1e-8)
 
 
@@ -54,8 +55,9 @@ def solve(problem, options: SolveOptions | None = None, *, warm_start: WarmStart
 
     The problem's own design is the first start; ``options.multistart`` seeded Latin-hypercube
     designs follow, then ``starts`` (designs as ``{name: value}`` in field units, e.g. another
-    solution's ``design``; one that repeats an earlier given start is not run twice). The best start's optimum is polished by the joint NLP. A solve never
-    passes off a design worse than one it has evaluated (a start, or another start's optimum):
+    solution's ``design``; one that repeats an earlier given start is not run twice). The best
+    start's optimum is polished by the joint NLP. A solve never passes off a design worse than
+    one it has evaluated (a start, or another start's optimum):
     if the polished design is worse than the best seen by more than 1e-7 of the scaled
     objective (the joint NLP's tolerance is 1e-8), ``success`` is False and the status
     ``worse_than_seen`` names that design.
