@@ -245,10 +245,10 @@ def pareto_front(problem: Problem, options: SolveOptions, points: int = 10, *, w
     # the budgets span the two ends; an unverified low end still bounds the range (it is flagged)
     if top.success and np.isfinite(low.torque_cost_N2cm2) and points > 2:
         budgets = np.linspace(top.torque_cost_N2cm2, low.torque_cost_N2cm2, points)[1:-1]
-        prev = top if _converged(top) else None
+        prev = top                       # top.success: converged and verified
         for i, b in enumerate(budgets):
             t0 = time.perf_counter()
-            used_warm = warm and prev is not None
+            used_warm = warm
             sol = run("max_displacement_within_budget", float(b),
                       prev.warm_start if used_warm else None, single=True)
             if used_warm and not _converged(sol):
