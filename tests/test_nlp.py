@@ -343,8 +343,9 @@ def test_fallback_simulates_few_cycles_before_newton(reference):
 
 
 def test_newton_gives_up_at_once_on_a_predictor_far_from_the_cycle(reference):
-    """solve_cycle(give_up=r): a start whose residual exceeds r costs one evaluation, no Newton
-    iteration, and returns no factors; below r Newton runs as before."""
+    """solve_cycle(give_up=r): a start whose residual exceeds r costs one residual evaluation,
+    no Jacobian and no Newton iteration, and returns no factors; below r Newton runs as
+    before."""
     pr = reference.replace(**{"design.k_minus": 100})
     space = DesignSpace.from_problem(pr, UNIFORM)
     eq = CycleEquations(pr, space, 200)
@@ -352,8 +353,12 @@ def test_newton_gives_up_at_once_on_a_predictor_far_from_the_cycle(reference):
     w0 = eq.guess_from_trajectory(lc.last.trajectory)
     d = space.scaled([97.0])
     r0 = np.max(np.abs(eq.residual(w0, d)[0]))
+    jacobians = []
+    full = eq._jacobian
+    eq._jacobian = lambda *a: jacobians.append(1) or full(*a)
     w, r, it, lu = eq.solve_cycle(d, w0, give_up=0.5 * r0)
     assert lu is None and it == 0 and r == r0 and np.array_equal(w, w0)
+    assert not jacobians
     w, r, it, lu = eq.solve_cycle(d, w0, give_up=2 * r0)
     assert lu is not None and it > 0 and r <= 1e-9
 

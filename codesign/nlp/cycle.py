@@ -375,10 +375,12 @@ class CycleEquations:
         max_iter, or above ``give_up`` at w0): the caller falls back to simulation, which is
         cheaper than a stalled Newton."""
         w = np.array(w0, float)
+        if np.isfinite(give_up):              # the residual alone first: a far start is only
+            r = np.max(np.abs(self.residual(w, d)[0]))      # tested, its Jacobian never needed
+            if not r <= give_up:
+                return w, r, 0, None
         C, T, J, _, _ = self.jacobian(w, d)
         r = np.max(np.abs(C))
-        if r > give_up:
-            return w, r, 0, None
         best = [r]
         for it in range(max_iter):
             if r <= tol:
