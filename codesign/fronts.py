@@ -125,6 +125,31 @@ class Families:
     fraction: Fraction | None = None
 
 
+def _verified_line(name, out) -> str:
+    """'k of n points verified (its wall time)' for a family's result."""
+    if name == ACTUATED:
+        return (f"{sum(p.verified for p in out)} of {len(out)} points verified "
+                f"({sum(p.wall_time_s for p in out):.0f} s)")
+    ok = sum(p.success and p.verified for p in out.points)
+    return f"{ok} of {len(out.points)} points verified ({out.wall_time_s:.0f} s)"
+
+
+def _as_finished(ex, tasks, report) -> dict:
+    """Run the (name, task) pairs on ``ex``; {name: result}, each reported as it finishes
+    (``report(name, result, how many are done)``), so a long run shows its progress family
+    by family."""
+    from .executor import wait_first
+    futures = {ex.submit(_front_task, task): name for name, task in tasks}
+    done: dict = {}
+    pending = list(futures)
+    while pending:
+        for f in wait_first(pending):
+            pending.remove(f)
+            done[futures[f]] = f.result()
+            report(futures[f], done[futures[f]], len(done))
+    return done
+
+
 def all_fronts(reference: Problem, options: SolveOptions | None = None, points: int = 10,
                thetas=None, progress=None, executor=None) -> Families:
     """Every family's front and the hard-stop family. The fronts are independent of each other,
@@ -142,22 +167,17 @@ def all_fronts(reference: Problem, options: SolveOptions | None = None, points: 
                            f"{ref.message}")
     say(f"reference (hard stop, θ_low = −45°): {ref.cycle_displacement_cm:.4f} cm/cycle, "
         f"⟨T²⟩ {ref.torque_cost_N2cm2:.5g} N²·cm²")
-    fronts: dict[str, ParetoFront] = {}
     budgets = ref.torque_cost_N2cm2 * np.geomspace(*ACTUATED_SPAN, max(points - 1, 1))
     tasks = [(fam, (reference, fam, options, points)) for fam in FAMILIES] + [
         (ACTUATED, (reference, tuple(budgets), N))]
     with local_executor(executor, tasks=len(tasks)) as ex:
         say(f"fronts of {', '.join(FAMILIES)} ({points} points each) and the {ACTUATED} limb "
             f"({len(budgets)} budgets and its maximum): one task per family")
-        results = list(ex.map(_front_task, tasks))
-        for fam, front in zip(FAMILIES, results):
-            fronts[fam] = front
-            ok = sum(p.success and p.verified for p in front.points)
-            say(f"  [{fam}] {ok} of {len(front.points)} points verified "
-                f"({front.wall_time_s:.0f} s)")
-        actuated = results[-1]
-        say(f"  [{ACTUATED}] {sum(p.verified for p in actuated)} of {len(actuated)} points "
-            f"verified ({sum(p.wall_time_s for p in actuated):.0f} s)")
+        done = _as_finished(ex, tasks, lambda name, out, n: say(
+            f"  [{name}] {_verified_line(name, out)}; {n} of {len(tasks)} families done, "
+            f"{time.perf_counter() - t0:.0f} s since the start"))
+        fronts = {fam: done[fam] for fam in FAMILIES}
+        actuated = done[ACTUATED]
         say(f"hard-stop family: {len(thetas)} θ_low values by simulation")
         hs = hard_stop_family(reference, thetas, N, executor=ex)
     frac, actuated = _fraction(reference, fronts, actuated, N, say)

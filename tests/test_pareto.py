@@ -173,3 +173,27 @@ def test_the_chain_warm_starts_from_converged_points_and_retries_only_unconverge
     budget = [p for p in front.points if p.kind == "budget"]
     assert [(p.cycle_displacement_cm, p.warm, p.verified) for p in budget] == [
         (3.0, True, False), (2.1, False, True), (1.5, True, True)]
+
+
+def test_fronts_report_each_family_as_it_finishes(monkeypatch):
+    """all_fronts' tasks are reported in the order they finish (a long run shows progress),
+    and every result stays with its family's name."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from codesign import fronts
+    second_done = threading.Event()
+
+    def task(t):
+        if t == "slow":
+            assert second_done.wait(10)
+        else:
+            second_done.set()
+        return t.upper()
+    monkeypatch.setattr(fronts, "_front_task", task)
+    seen = []
+    with ThreadPoolExecutor(2) as ex:
+        done = fronts._as_finished(ex, [("a", "slow"), ("b", "fast")],
+                                   lambda name, out, n: seen.append((name, out, n)))
+    assert seen == [("b", "FAST", 1), ("a", "SLOW", 2)]
+    assert done == {"a": "SLOW", "b": "FAST"}
