@@ -139,7 +139,7 @@ def _as_finished(ex, tasks, report) -> dict:
     (``report(name, result, how many are done)``), so a long run shows its progress family
     by family."""
     from .executor import wait_first
-    futures = {ex.submit(_front_task, task): name for name, task in tasks}
+    futures = {ex.submit(_front_task, (name, task)): name for name, task in tasks}
     done: dict = {}
     pending = list(futures)
     while pending:

@@ -182,18 +182,20 @@ def test_fronts_report_each_family_as_it_finishes(monkeypatch):
     from concurrent.futures import ThreadPoolExecutor
 
     from codesign import fronts
-    second_done = threading.Event()
+    fast_reported = threading.Event()
 
-    def task(t):
-        if t == "slow":
-            assert second_done.wait(10)
-        else:
-            second_done.set()
-        return t.upper()
+    def task(pair):                   # _front_task's argument: (family name, its task)
+        if pair[1] == "slow":         # finishes only once the fast one has been reported
+            assert fast_reported.wait(10)
+        return pair[1].upper()
+
+    def report(name, out, n):
+        seen.append((name, out, n))
+        if name == "b":
+            fast_reported.set()
     monkeypatch.setattr(fronts, "_front_task", task)
     seen = []
     with ThreadPoolExecutor(2) as ex:
-        done = fronts._as_finished(ex, [("a", "slow"), ("b", "fast")],
-                                   lambda name, out, n: seen.append((name, out, n)))
+        done = fronts._as_finished(ex, [("a", "slow"), ("b", "fast")], report)
     assert seen == [("b", "FAST", 1), ("a", "SLOW", 2)]
     assert done == {"a": "SLOW", "b": "FAST"}
