@@ -133,7 +133,10 @@ SLACK_RTOL = 1e-4     # a budget point with ⟨T²⟩ below (1 − this) × budg
 
 
 def _slack(p: ParetoPoint) -> bool:
-    return (p.kind == "budget" and p.success and
+    """Whether IPOPT converged (verified or not) at a budget point with budget to spare: a
+    local optimum. An unverified one is a hole too (the --quick joint-wise front's first
+    budget, 4 305 N²·cm², ended at 0.0869 cm/cycle with ⟨T²⟩ 593, unverified, and was kept)."""
+    return (p.kind == "budget" and p.status in SUCCESS and
             p.torque_cost_N2cm2 < (1 - SLACK_RTOL) * p.budget_N2cm2)
 
 
@@ -150,7 +153,8 @@ def _fill_holes(run, out: list, end_optima: list, say, passes: int = 3) -> list:
     optimum left a hole), from the designs of its verified neighbours on both sides and the
     ends' multistart optima; keep the better of the two (more Δx within the budget). A point
     that improves can expose its neighbours as holes: up to ``passes`` sweeps, until none
-    changes; each point is retried at most once."""
+    changes; each point is retried at most once. A verified answer replaces an unverified
+    point whatever its Δx: only verified points make the front."""
     out, tried = list(out), set()
     for _ in range(passes):
         before = [p.cycle_displacement_cm for p in out]
@@ -175,7 +179,9 @@ def _fill_pass(run, out: list, end_optima: list, say, tried: set) -> list:
             f"from {len(starts)} designs ({len(sol.starts)} distinct starts with the problem's "
             f"own) → Δx {sol.cycle_displacement_cm:.4f} cm "
             f"({sol.status}, verified={sol.verified})")
-        if sol.success and sol.verified and sol.cycle_displacement_cm > p.cycle_displacement_cm:
+        if sol.success and sol.verified and (
+                not (p.success and p.verified) or
+                sol.cycle_displacement_cm > p.cycle_displacement_cm):
             won = next((s["from"] for s in sol.starts if s.get("won")), "start")
             out[i] = _point(sol, "budget", p.budget_N2cm2, False, t0,
                             start=f"retry: {won}")

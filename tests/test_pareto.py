@@ -129,6 +129,34 @@ def test_front_has_no_duplicates_and_slack_points_are_retried():
     assert out[1].cycle_displacement_cm == 3.5 and out[1].start == "retry: given"
 
 
+def test_an_unverified_slack_point_is_retried_and_a_verified_answer_replaces_it():
+    """A budget point IPOPT converged at with budget to spare is a hole even when re-simulation
+    did not verify it; a verified retry replaces it, with less Δx too (only verified points
+    make the front), and an unverified retry does not."""
+    from codesign.pareto import ParetoPoint, _fill_holes
+
+    def pt(dx, t2, budget, k, kind="budget", verified=True):
+        return ParetoPoint(budget, kind, verified, "Solve_Succeeded", verified, True, dx, t2,
+                           {"k_minus": k}, {}, 1, 0.1, "", start="warm")
+    top, low = pt(5.0, 6300, None, 90.0, "max_displacement"), pt(0.03, 280, None, 1.0, "min")
+    hole = pt(0.09, 593, 4300, 2.0, verified=False)
+
+    def retry(verified):
+        return type("Sol", (), dict(success=verified, verified=verified,
+                                    status="Solve_Succeeded", message="",
+                                    cycle_displacement_cm=0.08 if verified else 4.4,
+                                    torque_cost_N2cm2=4300.0, design={"k_minus": 40.0},
+                                    design_full={}, iterations={"total": 5},
+                                    starts=({"from": "given", "won": True},)))()
+    for verified in (True, False):
+        calls = []
+        out = _fill_holes(lambda o, b, w, starts: calls.append(b) or retry(verified),
+                          [top, hole, low], [], lambda m: None)
+        assert calls == [4300]
+        assert out[1].verified == verified and out[1].cycle_displacement_cm == (
+            0.08 if verified else 0.09)
+
+
 def test_a_point_a_neighbour_dominates_is_retried():
     from codesign.pareto import ParetoPoint, _dominated_by_neighbour
 
