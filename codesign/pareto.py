@@ -11,9 +11,10 @@ information comes from the retries below) as
 from the highest budget down, each warm-started from its neighbour's solution (design, cycle and
 multipliers; the nearest one IPOPT converged at, verified or not); a point whose warm solve does
 not converge is retried cold from the problem's own design. A
-point whose budget is slack (⟨T²⟩ below it: a local optimum, a hole in the front) is solved again
-from its neighbours' designs on both sides and from the ends' multistart optima; the better
-answer stays, and each point says which start won. Exact repeats are dropped.
+point whose budget is slack (⟨T²⟩ below it: a local optimum, a hole in the front, verified or
+not) is solved again from its neighbours' designs on both sides and from the ends' multistart
+optima; the better answer stays (a verified one over an unverified one, else more Δx), and each
+point says which start won. Exact repeats are dropped.
 The front is read against its reference points (:func:`reference_points`: the problem as
 given and, when its stroke is not the paper's triangle, the triangle with the same design, each
 on its limit cycle). Every point is verified by re-simulation (see :mod:`codesign.nlp.verify`).
