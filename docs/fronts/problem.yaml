@@ -73,6 +73,8 @@ codesign:
   steps_per_cycle: 400
   multistart: 0
   seed: 0
+  screen_steps_per_cycle: 200
+  screen_keep: 3
   verify_rel_tol: 0.01
   verify_floor_cm: 0.01
   halving_rel_tol: 0.02
