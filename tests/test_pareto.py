@@ -93,7 +93,10 @@ def test_fronts_quick_draws_all_families(tmp_path, capsys):
                  str(tmp_path / "f")]) == 0
     s = json.loads(capsys.readouterr().out)
     assert set(s["fronts"]) == {"joint-wise asymmetric", "uniform asymmetric", "symmetric"}
-    assert all(len(v) == 4 for v in s["fronts"].values())
+    for points in s["fronts"].values():       # 4 asked; an exact repeat is dropped
+        kinds = [p["kind"] for p in points]
+        assert 2 <= len(points) <= 4 and kinds[0] == "max_displacement" and \
+            kinds[-1] == "min_torque_cost"
     assert len(s["hard_stop"]) == 7 and s["reference_cycle_displacement_cm"] > 0
     assert (tmp_path / "f" / "fronts.png").stat().st_size > 10000
 
