@@ -137,7 +137,7 @@ def _slack(p: ParetoPoint) -> bool:
     """Whether IPOPT converged (verified or not) at a budget point with budget to spare: a
     local optimum. An unverified one is a hole too (the --quick joint-wise front's first
     budget, 4 305 N²·cm², ended at 0.0869 cm/cycle with ⟨T²⟩ 593, unverified, and was kept)."""
-    return (p.kind == "budget" and p.status in SUCCESS and
+    return (p.kind == "budget" and _converged(p) and
             p.torque_cost_N2cm2 < (1 - SLACK_RTOL) * p.budget_N2cm2)
 
 
