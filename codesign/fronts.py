@@ -137,16 +137,21 @@ def _verified_line(name, out) -> str:
 def _as_finished(ex, tasks, report) -> dict:
     """Run the (name, task) pairs on ``ex``; {name: result}, each reported as it finishes
     (``report(name, result, how many are done)``), so a long run shows its progress family
-    by family."""
+    by family. On an error or Ctrl-C the tasks not yet finished are cancelled, as the
+    executors' ``map`` does (a Dask cluster would otherwise run them on)."""
     from .executor import wait_first
     futures = {ex.submit(_front_task, (name, task)): name for name, task in tasks}
     done: dict = {}
     pending = list(futures)
-    while pending:
-        for f in wait_first(pending):
-            pending.remove(f)
-            done[futures[f]] = f.result()
-            report(futures[f], done[futures[f]], len(done))
+    try:
+        while pending:
+            for f in wait_first(pending):
+                pending.remove(f)
+                done[futures[f]] = f.result()
+                report(futures[f], done[futures[f]], len(done))
+    finally:
+        for f in pending:
+            f.cancel()
     return done
 
 

@@ -230,3 +230,25 @@ def test_fronts_report_each_family_as_it_finishes(monkeypatch):
         done = fronts._as_finished(ex, [("a", "slow"), ("b", "fast")], report)
     assert seen == [("b", "FAST", 1), ("a", "SLOW", 2)]
     assert done == {"a": "SLOW", "b": "FAST"}
+
+
+def test_fronts_cancel_the_unfinished_families_on_an_error():
+    """A family's task that raises cancels the families not yet finished (as ``map`` does),
+    and the error reaches the caller."""
+    from concurrent.futures import Future
+
+    from codesign import fronts
+
+    class Executor:                  # a's task has failed; b's is still waiting to run
+        futures = []
+
+        def submit(self, fn, pair):
+            f = Future()
+            if pair[1] == "bad":
+                f.set_exception(ValueError("a family failed"))
+            self.futures.append(f)
+            return f
+    ex = Executor()
+    with pytest.raises(ValueError, match="a family failed"):
+        fronts._as_finished(ex, [("a", "bad"), ("b", "fine")], lambda *a: None)
+    assert ex.futures[1].cancelled()
